@@ -1,0 +1,1 @@
+"""Command modules of the ``gearspall`` CLI registered by ``synth`` (see synth.cli)."""
