@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import sys
-import warnings
 from collections.abc import Sequence
 from types import ModuleType
 
@@ -44,6 +43,19 @@ class _Parser(argparse.ArgumentParser):
 def _command_modules() -> dict[str, importlib.metadata.EntryPoint]:
     eps = importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
     return {ep.name: ep for ep in sorted(eps, key=lambda e: e.name)}
+
+
+def _unavailable(name: str, exc: Exception) -> ModuleType:
+    """Stand-in for a registered command whose module failed to import."""
+    module = ModuleType(f"unavailable_{name}")
+    module.HELP = f"(unavailable in this install: {exc})"  # type: ignore[attr-defined]
+    module.add_arguments = lambda parser: None  # type: ignore[attr-defined]
+
+    def run(args: argparse.Namespace) -> int:
+        raise UserError(f"command {name!r} is unavailable in this install: {exc}")
+
+    module.run = run  # type: ignore[attr-defined]
+    return module
 
 
 def build_parser(
@@ -70,7 +82,9 @@ def build_parser(
         description="Gear condition monitoring: spalled HCR spur-gear physics, "
         "synthetic datasets and diagnostics.",
     )
-    parser.add_argument("--version", action="version", version=f"gearspall {__version__}")
+    parser.add_argument(
+        "--version", action="version", version=f"gearspall {__version__}"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     loaded: dict[str, ModuleType] = {}
     if commands is None:
@@ -78,8 +92,7 @@ def build_parser(
             try:
                 module = ep.load()
             except Exception as exc:  # a broken plugin must not break the CLI
-                warnings.warn(f"gearspall: command {name!r} unavailable: {exc}", stacklevel=1)
-                continue
+                module = _unavailable(name, exc)
             loaded[name] = module
     else:
         loaded = dict(commands)
@@ -99,7 +112,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(modules[args.command].run(args) or 0)
     except (UserError, ValueError, OSError) as exc:
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        msg = (
+            str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        )
         print(f"gearspall {args.command}: error: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

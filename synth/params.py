@@ -19,7 +19,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["STEEL_DENSITY", "GearGeometry", "GearPair", "Spall", "involute_function"]
+__all__ = [
+    "SPALL_PLACEMENTS",
+    "STEEL_DENSITY",
+    "GearGeometry",
+    "GearPair",
+    "Spall",
+    "involute_function",
+]
+
+SPALL_PLACEMENTS = ("flank", "chord")
+"""Legal values of :attr:`Spall.placement`."""
 
 STEEL_DENSITY = 7850.0
 """Density used to estimate masses and inertias when none are given [kg/m^3]."""
@@ -100,14 +110,18 @@ class GearGeometry:
     @property
     def tip_radius(self) -> float:
         """Tip radius :math:`r_a = r + (h_a^* + x) m` (no tip shortening) [m]."""
-        return self.pitch_radius + (self.addendum_coeff + self.profile_shift) * self.module
+        return (
+            self.pitch_radius + (self.addendum_coeff + self.profile_shift) * self.module
+        )
 
     @property
     def root_radius(self) -> float:
         """Root radius :math:`r_f = r - (h_a^* + c^* - x) m` [m]."""
-        return self.pitch_radius - (
-            self.addendum_coeff + self.clearance_coeff - self.profile_shift
-        ) * self.module
+        return (
+            self.pitch_radius
+            - (self.addendum_coeff + self.clearance_coeff - self.profile_shift)
+            * self.module
+        )
 
     @property
     def half_base_angle(self) -> float:
@@ -123,9 +137,9 @@ class GearGeometry:
 
     @property
     def fillet_centre_depth(self) -> float:
-        """Depth of the cutter fillet centre below the reference line, ``a`` [m].
+        r"""Depth of the cutter fillet centre below the reference line, ``a`` [m].
 
-        :math:`a = (h_a^* + c^*) m - r_\\rho` (Eq. 2 in [1]_).
+        :math:`a = (h_a^* + c^*) m - r_\rho` (Eq. 2 in [1]_).
         """
         return (self.addendum_coeff + self.clearance_coeff) * self.module - (
             self.cutter_tip_radius
@@ -148,7 +162,7 @@ class GearGeometry:
 
     @property
     def root_half_angle(self) -> float:
-        r"""Angle :math:`\theta_f = b/r` from the centre line to the fillet root [rad]."""
+        r"""Angle :math:`\theta_f = b/r` from the centre line to the root [rad]."""
         return self.fillet_centre_abscissa / self.pitch_radius
 
     @property
@@ -266,31 +280,42 @@ class GearPair:
         if not math.radians(5) <= self.pressure_angle <= math.radians(45):
             raise ValueError(
                 f"pressure_angle must be in [5, 45] degrees (given in rad), got "
-                f"{self.pressure_angle!r} rad = {math.degrees(self.pressure_angle):.4g} deg"
+                f"{self.pressure_angle!r} rad = "
+                f"{math.degrees(self.pressure_angle):.4g} deg"
             )
         if self.module > 0.1:
             raise ValueError(
-                f"module must be given in metres (e.g. 5e-3 for 5 mm), got {self.module!r}"
+                "module must be given in metres (e.g. 5e-3 for 5 mm), got "
+                f"{self.module!r}"
             )
         if self.face_width > 2.0:
             raise ValueError(
-                f"face_width must be given in metres (e.g. 0.02), got {self.face_width!r}"
+                "face_width must be given in metres (e.g. 0.02), got "
+                f"{self.face_width!r}"
             )
         if not 0.0 <= self.poisson_ratio < 0.5:
-            raise ValueError(f"poisson_ratio must be in [0, 0.5), got {self.poisson_ratio!r}")
+            raise ValueError(
+                f"poisson_ratio must be in [0, 0.5), got {self.poisson_ratio!r}"
+            )
         if self.clearance_coeff <= 0:
-            raise ValueError(f"clearance_coeff must be > 0, got {self.clearance_coeff!r}")
+            raise ValueError(
+                f"clearance_coeff must be > 0, got {self.clearance_coeff!r}"
+            )
         if self.mesh_damping_ratio < 0:
             raise ValueError(
                 f"mesh_damping_ratio must be >= 0, got {self.mesh_damping_ratio!r}"
             )
         if self.cutter_tip_radius is not None:
             _require_positive(cutter_tip_radius=self.cutter_tip_radius)
-            r_max = self.clearance_coeff * self.module / (1 - math.sin(self.pressure_angle))
+            r_max = (
+                self.clearance_coeff * self.module / (1 - math.sin(self.pressure_angle))
+            )
             if self.cutter_tip_radius > r_max * (1 + 1e-9):
                 raise ValueError(
-                    f"cutter_tip_radius {self.cutter_tip_radius!r} m exceeds the largest "
-                    f"fillet that meets the cutter flank, c*m/(1-sin a0) = {r_max:.6g} m"
+                    f"cutter_tip_radius {self.cutter_tip_radius!r} m exceeds the "
+                    "largest "
+                    "fillet that meets the cutter flank, c*m/(1-sin a0) = "
+                    f"{r_max:.6g} m"
                 )
         for name in ("inertia_pinion", "inertia_gear", "mass_pinion", "mass_gear"):
             value = getattr(self, name)
@@ -299,16 +324,20 @@ class GearPair:
         for label, g in (("pinion", self.pinion), ("gear", self.gear)):
             if g.bore_radius >= g.root_radius:
                 raise ValueError(
-                    f"bore_radius_{label} {g.bore_radius:.6g} m must be smaller than the "
+                    f"bore_radius_{label} {g.bore_radius:.6g} m must be smaller than "
+                    "the "
                     f"{label} root radius {g.root_radius:.6g} m"
                 )
             if g.form_roll_length < 0:
                 raise ValueError(
-                    f"the {label} profile is undercut (z={g.n_teeth}, x={g.profile_shift}): "
+                    f"the {label} profile is undercut (z={g.n_teeth}, "
+                    f"x={g.profile_shift}): "
                     f"increase its profile shift or tooth count"
                 )
             if g.tip_radius <= g.form_radius:
-                raise ValueError(f"the {label} has no involute flank (tip below form circle)")
+                raise ValueError(
+                    f"the {label} has no involute flank (tip below form circle)"
+                )
         eps = self.contact_ratio
         if not eps >= 1.0:
             raise ValueError(
@@ -321,7 +350,10 @@ class GearPair:
                 "tip interference: the gear tip meets the pinion below its involute "
                 "(form circle); reduce the addendum or add profile shift to the pinion"
             )
-        if self.line_of_action_length - self.contact_end < self.gear.form_roll_length - 1e-12:
+        if (
+            self.line_of_action_length - self.contact_end
+            < self.gear.form_roll_length - 1e-12
+        ):
             raise ValueError(
                 "tip interference: the pinion tip meets the gear below its involute "
                 "(form circle); reduce the addendum or add profile shift to the gear"
@@ -329,7 +361,7 @@ class GearPair:
 
     @classmethod
     def paper(cls, **overrides: float) -> GearPair:
-        """The high-contact-ratio pair of Table 2 in [1]_ (keywords override).
+        """Return the high-contact-ratio pair of Table 2 in [1]_ (keywords override).
 
         z = 27/31, m = 5 mm, alpha_0 = 19 deg, h_a* = 1.32, x = 0, L = 20 mm,
         hub bore radius 14 mm, I = 0.0051/0.0089 kg m^2, m = 2.13/2.84 kg,
@@ -376,7 +408,9 @@ class GearPair:
     @property
     def pinion(self) -> GearGeometry:
         """Geometry of the pinion (the driver, which carries the spall)."""
-        return self._member(self.z_pinion, self.profile_shift_pinion, self.bore_radius_pinion)
+        return self._member(
+            self.z_pinion, self.profile_shift_pinion, self.bore_radius_pinion
+        )
 
     @property
     def gear(self) -> GearGeometry:
@@ -406,7 +440,7 @@ class GearPair:
 
     @property
     def line_of_action_length(self) -> float:
-        r"""Distance :math:`N_1N_2 = a_w \sin\alpha_w` between base tangency points [m]."""
+        r"""Distance :math:`N_1N_2 = a_w \sin\alpha_w` of the base tangencies [m]."""
         return self.centre_distance * math.sin(self.working_pressure_angle)
 
     @property
@@ -418,7 +452,9 @@ class GearPair:
     def contact_start(self) -> float:
         """Roll distance from N1 where contact starts (gear tip) [m]."""
         g = self.gear
-        return self.line_of_action_length - math.sqrt(g.tip_radius**2 - g.base_radius**2)
+        return self.line_of_action_length - math.sqrt(
+            g.tip_radius**2 - g.base_radius**2
+        )
 
     @property
     def contact_end(self) -> float:
@@ -428,7 +464,7 @@ class GearPair:
 
     @property
     def contact_ratio(self) -> float:
-        r"""Transverse contact ratio :math:`\varepsilon = (s_{end}-s_{start})/p_b` [-]."""
+        r"""Transverse contact ratio :math:`(s_{end}-s_{start})/p_b` [-]."""
         return (self.contact_end - self.contact_start) / self.base_pitch
 
     @property
@@ -449,7 +485,11 @@ class GearPair:
     @property
     def masses(self) -> tuple[float, float]:
         """Masses (pinion, gear) [kg]; estimated as steel discs when not given."""
-        mp = self.mass_pinion if self.mass_pinion is not None else self._disc(self.pinion)[0]
+        mp = (
+            self.mass_pinion
+            if self.mass_pinion is not None
+            else self._disc(self.pinion)[0]
+        )
         mg = self.mass_gear if self.mass_gear is not None else self._disc(self.gear)[0]
         return mp, mg
 
@@ -461,7 +501,11 @@ class GearPair:
             if self.inertia_pinion is not None
             else self._disc(self.pinion)[1]
         )
-        ig = self.inertia_gear if self.inertia_gear is not None else self._disc(self.gear)[1]
+        ig = (
+            self.inertia_gear
+            if self.inertia_gear is not None
+            else self._disc(self.gear)[1]
+        )
         return ip, ig
 
     @property
@@ -503,6 +547,10 @@ class Spall:
     tooth : int, default 0
         Index of the spalled pinion tooth (tooth 0 enters mesh at pinion
         angle 0, see docs/conventions.md).
+    placement : {"flank", "chord"}, default "flank"
+        ``"chord"`` places the ellipsoid against the straight chord of Eq. 6
+        literally; ``"flank"`` lays the same cap onto the curved flank so that
+        its depth below the flank is :math:`h_s` (see :mod:`synth.spall`).
 
     Examples
     --------
@@ -517,6 +565,7 @@ class Spall:
     angle: float
     x_start: float
     tooth: int = 0
+    placement: str = "flank"
 
     def __post_init__(self) -> None:
         _require_positive(
@@ -533,15 +582,26 @@ class Spall:
             raise ValueError(f"x_start must be given in metres, got {self.x_start!r}")
         if not 0.0 <= self.angle < math.pi / 2:
             raise ValueError(
-                f"spall angle must be in [0, 90) degrees (given in rad), got {self.angle!r}"
+                "spall angle must be in [0, 90) degrees (given in rad), got "
+                f"{self.angle!r}"
             )
         if self.depth > 0.5 * self.width * (1 + 1e-12):
             raise ValueError(
                 f"spall depth {self.depth:.6g} m exceeds half its width "
                 f"{0.5 * self.width:.6g} m: Eqs. 4-6 cannot describe it"
             )
-        if isinstance(self.tooth, bool) or not isinstance(self.tooth, int) or self.tooth < 0:
-            raise ValueError(f"tooth must be a non-negative integer, got {self.tooth!r}")
+        if (
+            isinstance(self.tooth, bool)
+            or not isinstance(self.tooth, int)
+            or self.tooth < 0
+        ):
+            raise ValueError(
+                f"tooth must be a non-negative integer, got {self.tooth!r}"
+            )
+        if self.placement not in SPALL_PLACEMENTS:
+            raise ValueError(
+                f"placement must be one of {SPALL_PLACEMENTS}, got {self.placement!r}"
+            )
 
     @classmethod
     def paper(cls, **overrides: float) -> Spall:
