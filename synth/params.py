@@ -307,15 +307,11 @@ class GearPair:
             )
         if self.cutter_tip_radius is not None:
             _require_positive(cutter_tip_radius=self.cutter_tip_radius)
-            r_max = (
-                self.clearance_coeff * self.module / (1 - math.sin(self.pressure_angle))
-            )
-            if self.cutter_tip_radius > r_max * (1 + 1e-9):
+            depth = (self.addendum_coeff + self.clearance_coeff) * self.module
+            if self.cutter_tip_radius >= depth:
                 raise ValueError(
-                    f"cutter_tip_radius {self.cutter_tip_radius!r} m exceeds the "
-                    "largest "
-                    "fillet that meets the cutter flank, c*m/(1-sin a0) = "
-                    f"{r_max:.6g} m"
+                    f"cutter_tip_radius {self.cutter_tip_radius!r} m must be smaller than "
+                    f"the cutter addendum (h_a* + c*) m = {depth:.6g} m"
                 )
         for name in ("inertia_pinion", "inertia_gear", "mass_pinion", "mass_gear"):
             value = getattr(self, name)

@@ -69,6 +69,7 @@ __all__ = [
     "MeshStiffness",
     "fillet_foundation_compliance",
     "hertzian_stiffness",
+    "involute_segment_compliances",
     "mesh_stiffness",
     "pair_compliances",
     "tooth_compliance_quad",
@@ -710,3 +711,56 @@ def tooth_compliance_quad(
             total += quad(invo(k), lo, hi, limit=200, epsabs=0, epsrel=1e-11)[0]
         out[name] = total
     return out
+
+
+def involute_segment_compliances(
+    g: GearGeometry,
+    alpha_from: float,
+    alpha1: float,
+    youngs_modulus: float,
+    poisson_ratio: float,
+    *,
+    n_nodes: int = _N_INVOLUTE,
+) -> dict[str, float]:
+    r"""Bending, shear and axial compliance of the involute part alone.
+
+    The tabulated method of :func:`mesh_stiffness` (cumulative
+    :math:`J_k`, Simpson in :math:`\alpha`) restricted to the involute from
+    load angle ``alpha_from`` up to the contact at ``alpha1``; with
+    ``alpha_from = -θ_b`` (the base circle) it is the quantity Tian's closed
+    forms [3]_ give.
+
+    Parameters
+    ----------
+    g : GearGeometry
+        The gear.
+    alpha_from : float
+        Load angle where the beam starts [rad] (``-g.half_base_angle`` for the
+        base circle).
+    alpha1 : float
+        Load angle at the contact [rad].
+    youngs_modulus, poisson_ratio : float
+        E [Pa], ν [-].
+    n_nodes : int
+        Simpson nodes.
+
+    Returns
+    -------
+    dict of float
+        ``bending``, ``shear``, ``axial`` [m/N].
+    """
+    L = g.face_width
+    alpha = np.linspace(alpha_from, alpha1, n_nodes)
+    x, y = involute_point(g, alpha)
+    dx, _ = involute_derivative(g, alpha)
+    x0 = float(x[0])
+    cum = _cumulate(alpha, x, dx, 1.0 / (2.0 / 3.0 * L * y**3), 1.0 / (2.0 * L * y), x0)
+    ca, sa = math.cos(alpha1), math.sin(alpha1)
+    k_arm = (float(x[-1]) - x0) * ca - float(y[-1]) * sa
+    shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson_ratio))
+    j0, j1, j2, ja = (float(getattr(cum, k)[-1]) for k in ("j0", "j1", "j2", "ja"))
+    return {
+        "bending": (k_arm**2 * j0 - 2 * k_arm * ca * j1 + ca**2 * j2) / youngs_modulus,
+        "shear": SHEAR_FACTOR * ca**2 * ja / shear_modulus,
+        "axial": sa**2 * ja / youngs_modulus,
+    }

@@ -19,9 +19,11 @@ def _module(run):
     return m
 
 
+_REAL_BUILD_PARSER = cli.build_parser
+
+
 def _main_with(monkeypatch, commands, argv):
-    real = cli.build_parser
-    monkeypatch.setattr(cli, "build_parser", lambda: real(commands))
+    monkeypatch.setattr(cli, "build_parser", lambda: _REAL_BUILD_PARSER(commands))
     return cli.main(argv)
 
 
@@ -62,6 +64,8 @@ def test_commands_are_registered_entry_points():
 def test_console_script_help_lists_commands():
     out = subprocess.run(
         [sys.executable, "-m", "synth.cli", "--help"],
-        capture_output=True, text=True, check=True,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout
     assert "stiffness" in out

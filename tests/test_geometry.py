@@ -1,0 +1,229 @@
+"""Gear-pair geometry, tooth profile and single-tooth compliances.
+
+Literature tier: Table 2 of Cheng et al., Machines 2022, 10, 154
+(https://doi.org/10.3390/machines10020154) and the values recomputed in
+../shared/physics.md §8 (oracles 1-7).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import quad
+
+from synth.geometry import (
+    active_flank_x,
+    flank_half_thickness,
+    involute_derivative,
+    involute_point,
+    trochoid_derivative,
+    trochoid_point,
+)
+from synth.params import GearPair, involute_function
+from synth.stiffness import (
+    hertzian_stiffness,
+    involute_segment_compliances,
+    sainsot_coefficients,
+)
+
+
+@pytest.fixture
+def pair():
+    return GearPair.paper()
+
+
+def test_contact_ratio_table2(pair):
+    # Table 2: designed contact ratio 2.135; physics.md §3.3 recomputes 2.13518
+    assert_allclose(pair.contact_ratio, 2.135, atol=1e-3)
+    assert_allclose(pair.contact_ratio, 2.13518, atol=2e-5)
+    assert pair.max_pairs_in_contact == 3
+
+
+def test_radii(pair):
+    # physics.md §8 oracles 2 and 4 [mm]
+    p, g = pair.pinion, pair.gear
+    assert_allclose(
+        np.array([p.base_radius, g.base_radius, p.tip_radius, g.tip_radius]) * 1e3,
+        [63.8225, 73.2777, 74.1, 84.1],
+        atol=1e-4,
+    )
+    assert_allclose(
+        [p.root_radius * 1e3, g.root_radius * 1e3], [59.65, 69.65], atol=1e-9
+    )
+    assert_allclose(
+        [p.root_half_angle, g.root_half_angle], [0.117807, 0.102606], atol=1e-6
+    )
+    assert_allclose(pair.centre_distance, 0.145, rtol=1e-12)
+    assert_allclose(pair.equivalent_mass, 0.713, atol=5e-4)  # physics.md §6
+
+
+@pytest.mark.parametrize(
+    ("member", "polar", "radius"),
+    [("pinion", 0.0708864, 63.8452e-3), ("gear", 0.0632829, 73.4453e-3)],
+)
+def test_trochoid_meets_involute(pair, member, polar, radius):
+    g = getattr(pair, member)
+    xt, yt = trochoid_point(g, g.pressure_angle)
+    a_j = g.form_roll_length / g.base_radius - g.half_base_angle
+    xi, yi = involute_point(g, a_j)
+    assert math.hypot(xt - xi, yt - yi) < 1e-12
+    assert_allclose(math.atan2(yt, xt), polar, atol=1e-7)  # physics.md oracle 3
+    assert_allclose(math.hypot(xt, yt), radius, atol=1e-7)
+    # tangential join: the two curves have parallel tangents at the junction
+    dxt, dyt = trochoid_derivative(g, g.pressure_angle)
+    dxi, dyi = involute_derivative(g, a_j)
+    assert (
+        abs(dxt * dyi - dyt * dxi) / (math.hypot(dxt, dyt) * math.hypot(dxi, dyi))
+        < 1e-9
+    )
+    # the fillet ends on the root circle at polar angle b/r
+    xr, yr = trochoid_point(g, math.pi / 2)
+    assert_allclose(math.hypot(xr, yr), g.root_radius, rtol=1e-14)
+    assert_allclose(math.atan2(yr, xr), g.root_half_angle, rtol=1e-14)
+
+
+def test_general_fillet_abscissa_joins_any_tip_radius():
+    # the paper's b equals the general form only at r_rho = c* m / (1 - sin a0)
+    pair = GearPair.paper()
+    g = pair.pinion
+    a0, m = g.pressure_angle, g.module
+    b_paper = (
+        math.pi * m / 4 + 1.32 * m * math.tan(a0) + g.cutter_tip_radius * math.cos(a0)
+    )
+    assert_allclose(g.fillet_centre_abscissa, b_paper, rtol=1e-14)
+    small = GearPair.paper(cutter_tip_radius=0.38 * m).pinion
+    xt, yt = trochoid_point(small, small.pressure_angle)
+    xi, yi = involute_point(
+        small, small.form_roll_length / small.base_radius - small.half_base_angle
+    )
+    assert math.hypot(xt - xi, yt - yi) < 1e-12
+    b_wrong = math.pi * m / 4 + 1.32 * m * math.tan(a0) + 0.38 * m * math.cos(a0)
+    # with the paper's b the fillet would miss the involute by ~1.6e-4 rad (physics.md)
+    assert_allclose(
+        (b_wrong - small.fillet_centre_abscissa) / small.pitch_radius, 1.6e-4, rtol=0.05
+    )
+
+
+def test_sainsot_coefficients(pair):
+    # physics.md §1.4, pinion and gear
+    c = sainsot_coefficients(pair.pinion)
+    assert_allclose(
+        [c["L"], c["M"], c["P"], c["Q"]], [6.9118, 1.7680, 5.9405, 0.27540], atol=1e-4
+    )
+    c = sainsot_coefficients(pair.gear)
+    assert_allclose(
+        [c["L"], c["M"], c["P"], c["Q"]], [6.9199, 1.9679, 7.4264, 0.23359], atol=1e-4
+    )
+
+
+def test_hertz_stiffness():
+    # physics.md oracle 6: pi E L / (4 (1 - nu^2)), E = 206 GPa, nu = 0.3, L = 20 mm
+    assert_allclose(hertzian_stiffness(206e9, 0.3, 0.02), 3.5559e9, rtol=1e-4)
+
+
+@pytest.mark.parametrize("alpha1", [0.05, 0.2, 0.35])
+def test_tian_closed_forms_match_x_integrals(pair, alpha1):
+    # Tian (2004) closed forms over the involute from the base circle, alpha in [-alpha1, theta_b]
+    g, E, nu, L = pair.pinion, pair.youngs_modulus, pair.poisson_ratio, pair.face_width
+    a2 = g.half_base_angle
+
+    def den(a):
+        return math.sin(a) + (a2 - a) * math.cos(a)
+
+    kb = quad(
+        lambda a: (
+            3
+            * (1 + math.cos(alpha1) * ((a2 - a) * math.sin(a) - math.cos(a))) ** 2
+            * (a2 - a)
+            * math.cos(a)
+            / (2 * E * L * den(a) ** 3)
+        ),
+        -alpha1,
+        a2,
+        epsrel=1e-12,
+    )[0]
+    ks = quad(
+        lambda a: (
+            1.2
+            * (1 + nu)
+            * (a2 - a)
+            * math.cos(a)
+            * math.cos(alpha1) ** 2
+            / (E * L * den(a))
+        ),
+        -alpha1,
+        a2,
+        epsrel=1e-12,
+    )[0]
+    ka = quad(
+        lambda a: (a2 - a) * math.cos(a) * math.sin(alpha1) ** 2 / (2 * E * L * den(a)),
+        -alpha1,
+        a2,
+        epsrel=1e-12,
+    )[0]
+    got = involute_segment_compliances(g, -a2, alpha1, E, nu)
+    assert_allclose(
+        [got["bending"], got["shear"], got["axial"]], [kb, ks, ka], rtol=1e-6
+    )
+
+
+def test_flank_half_thickness_inverts_the_involute(pair):
+    g = pair.pinion
+    a = np.linspace(0.0, 0.4, 9)
+    x, y = involute_point(g, a)
+    assert_allclose(flank_half_thickness(g, x), y, rtol=1e-13)
+    lo, hi = active_flank_x(pair)
+    assert 63.9e-3 < lo < 64.0e-3 and 74.0e-3 < hi < 74.1e-3
+
+
+def test_profile_shift_centre_distance():
+    pair = GearPair.paper(profile_shift_pinion=0.3, profile_shift_gear=0.1)
+    a0, aw = pair.pressure_angle, pair.working_pressure_angle
+    inv_w = involute_function(a0) + 2 * math.tan(a0) * 0.4 / 58
+    assert_allclose(involute_function(aw), inv_w, rtol=1e-12)
+    a_ref = pair.module * 58 / 2
+    assert_allclose(
+        pair.centre_distance, a_ref * math.cos(a0) / math.cos(aw), rtol=1e-12
+    )
+    assert pair.contact_ratio > 1
+
+
+def test_ordinary_pair_builds():
+    pair = GearPair(
+        z_pinion=62,
+        z_gear=62,
+        module=2e-3,
+        pressure_angle=math.radians(20),
+        addendum_coeff=1.0,
+        clearance_coeff=0.25,
+        profile_shift_pinion=0.0,
+        profile_shift_gear=0.0,
+        face_width=0.02,
+        bore_radius_pinion=0.0175,
+        bore_radius_gear=0.0175,
+    )
+    assert 1 < pair.contact_ratio < 2
+    assert pair.max_pairs_in_contact == 2
+    assert pair.masses[0] > 0 and pair.inertias[0] > 0
+
+
+@pytest.mark.parametrize(
+    ("overrides", "match"),
+    [
+        ({"module": -5e-3}, "module must be a finite number > 0"),
+        ({"face_width": 0.0}, "face_width must be a finite number > 0"),
+        ({"module": 5.0}, "module must be given in metres"),
+        ({"pressure_angle": 19.0}, "pressure_angle must be in"),
+        ({"z_pinion": 27.5}, "z_pinion must be an integer"),
+        ({"z_pinion": 9, "z_gear": 9, "addendum_coeff": 1.0}, "undercut"),
+        ({"addendum_coeff": 0.3}, "contact ratio .* below 1"),
+        ({"bore_radius_pinion": 0.06}, "bore_radius_pinion .* smaller than"),
+        ({"poisson_ratio": 0.6}, "poisson_ratio"),
+        ({"cutter_tip_radius": 8e-3}, "cutter_tip_radius"),
+        ({"youngs_modulus": float("nan")}, "youngs_modulus"),
+    ],
+)
+def test_bad_pair_is_refused(overrides, match):
+    with pytest.raises(ValueError, match=match):
+        GearPair.paper(**overrides)
