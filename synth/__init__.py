@@ -10,7 +10,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from synth.params import GearPair, Spall  # noqa: E402
-from synth.stiffness import MeshStiffness, mesh_stiffness  # noqa: E402
+from synth.params import GearPair, Spall
+from synth.stiffness import MeshStiffness, mesh_stiffness
 
 __all__ = ["GearPair", "MeshStiffness", "Spall", "__version__", "mesh_stiffness"]
