@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -183,6 +184,13 @@ def tip_load_angle(g: GearGeometry) -> float:
     return rho / g.base_radius - g.half_base_angle
 
 
+@lru_cache(maxsize=64)
+def _involute_grid(g: GearGeometry) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    a_lo = g.form_roll_length / g.base_radius - g.half_base_angle
+    grid = np.linspace(a_lo, tip_load_angle(g), 513)
+    return involute_point(g, grid)[0], grid
+
+
 def flank_half_thickness(g: GearGeometry, x: ArrayLike) -> NDArray[np.float64]:
     """Half-thickness y of the healthy involute flank at centre-line coordinates x [m].
 
@@ -199,11 +207,9 @@ def flank_half_thickness(g: GearGeometry, x: ArrayLike) -> NDArray[np.float64]:
         Half-thickness [m] (Eq. 1 inverted by Newton's method on α1).
     """
     xa = np.asarray(x, dtype=np.float64)
-    a_lo = g.form_roll_length / g.base_radius - g.half_base_angle
-    a_hi = tip_load_angle(g)
-    grid = np.linspace(a_lo, a_hi, 257)
-    a = np.interp(xa, involute_point(g, grid)[0], grid)
-    for _ in range(4):
+    x_grid, grid = _involute_grid(g)
+    a = np.interp(xa, x_grid, grid)
+    for _ in range(3):
         xv, _ = involute_point(g, a)
         dx, _ = involute_derivative(g, a)
         a = a - (xv - xa) / dx

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 __all__ = [
     "SPALL_PLACEMENTS",
@@ -185,6 +186,34 @@ class GearGeometry:
         return math.hypot(self.base_radius, self.form_roll_length)
 
 
+@lru_cache(maxsize=256)
+def _gear_geometry(
+    z: int,
+    module: float,
+    pressure_angle: float,
+    addendum_coeff: float,
+    clearance_coeff: float,
+    profile_shift: float,
+    face_width: float,
+    bore_radius: float,
+    cutter_tip_radius: float | None,
+) -> GearGeometry:
+    r_rho = cutter_tip_radius
+    if r_rho is None:
+        r_rho = clearance_coeff * module / (1 - math.sin(pressure_angle))
+    return GearGeometry(
+        n_teeth=z,
+        module=module,
+        pressure_angle=pressure_angle,
+        addendum_coeff=addendum_coeff,
+        clearance_coeff=clearance_coeff,
+        profile_shift=profile_shift,
+        face_width=face_width,
+        bore_radius=bore_radius,
+        cutter_tip_radius=r_rho,
+    )
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class GearPair:
     r"""An external spur gear pair: the pinion drives the gear.
@@ -310,7 +339,8 @@ class GearPair:
             depth = (self.addendum_coeff + self.clearance_coeff) * self.module
             if self.cutter_tip_radius >= depth:
                 raise ValueError(
-                    f"cutter_tip_radius {self.cutter_tip_radius!r} m must be smaller than "
+                    f"cutter_tip_radius {self.cutter_tip_radius!r} m must be smaller "
+                    "than "
                     f"the cutter addendum (h_a* + c*) m = {depth:.6g} m"
                 )
         for name in ("inertia_pinion", "inertia_gear", "mass_pinion", "mass_gear"):
@@ -385,20 +415,16 @@ class GearPair:
         return cls(**values)
 
     def _member(self, z: int, x: float, bore: float) -> GearGeometry:
-        a0 = self.pressure_angle
-        r_rho = self.cutter_tip_radius
-        if r_rho is None:
-            r_rho = self.clearance_coeff * self.module / (1 - math.sin(a0))
-        return GearGeometry(
-            n_teeth=z,
-            module=self.module,
-            pressure_angle=a0,
-            addendum_coeff=self.addendum_coeff,
-            clearance_coeff=self.clearance_coeff,
-            profile_shift=x,
-            face_width=self.face_width,
-            bore_radius=bore,
-            cutter_tip_radius=r_rho,
+        return _gear_geometry(
+            z,
+            self.module,
+            self.pressure_angle,
+            self.addendum_coeff,
+            self.clearance_coeff,
+            x,
+            self.face_width,
+            bore,
+            self.cutter_tip_radius,
         )
 
     @property
