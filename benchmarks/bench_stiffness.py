@@ -191,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
             f"  mean stiffness gearspall / ROSS     : {mesh_stiffness(op, samples_per_mesh=spm).mean:.4e} / {ross['mean']:.4e} N/m (eps {op.contact_ratio:.4f} / {ross['contact_ratio']:.4f})"
         )
         print(
-            f"  ratio ROSS / gearspall              : {ross['seconds'] / ours_h['warm']:10.0f} x"
+            f"  ratio ROSS / gearspall (cold)       : {ross['seconds'] / ours_h['cold']:10.0f} x"
         )
     return 0
 
