@@ -45,19 +45,6 @@ def _command_modules() -> dict[str, importlib.metadata.EntryPoint]:
     return {ep.name: ep for ep in sorted(eps, key=lambda e: e.name)}
 
 
-def _unavailable(name: str, exc: Exception) -> ModuleType:
-    """Stand-in for a registered command whose module failed to import."""
-    module = ModuleType(f"unavailable_{name}")
-    module.HELP = f"(unavailable in this install: {exc})"  # type: ignore[attr-defined]
-    module.add_arguments = lambda parser: None  # type: ignore[attr-defined]
-
-    def run(args: argparse.Namespace) -> int:
-        raise UserError(f"command {name!r} is unavailable in this install: {exc}")
-
-    module.run = run  # type: ignore[attr-defined]
-    return module
-
-
 def build_parser(
     commands: dict[str, ModuleType] | None = None,
 ) -> tuple[argparse.ArgumentParser, dict[str, ModuleType]]:
@@ -87,18 +74,22 @@ def build_parser(
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     loaded: dict[str, ModuleType] = {}
+    broken: dict[str, str] = {}
     if commands is None:
         for name, ep in _command_modules().items():
             try:
-                module = ep.load()
+                loaded[name] = ep.load()
             except Exception as exc:  # a broken plugin must not break the CLI
-                module = _unavailable(name, exc)
-            loaded[name] = module
+                broken[name] = f"{type(exc).__name__}: {exc}"
     else:
         loaded = dict(commands)
     for name, module in loaded.items():
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
+    if broken:
+        parser.epilog = "unavailable in this install: " + "; ".join(
+            f"{name} ({why})" for name, why in broken.items()
+        )
     return parser, loaded
 
 
