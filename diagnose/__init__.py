@@ -2,4 +2,11 @@
 
 from __future__ import annotations
 
-__all__: list[str] = []
+from diagnose.io import Recording, RecordingError, RecordingWarning, read_recording
+
+__all__: list[str] = [
+    "Recording",
+    "RecordingError",
+    "RecordingWarning",
+    "read_recording",
+]
