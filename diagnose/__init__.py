@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from diagnose.baseline import PhysicsDetector, physics_score
+from diagnose.features import FEATURE_NAMES, GearFeatures
 from diagnose.impulses import FaultFrequencyEstimate, estimate_fault_frequency
 from diagnose.indicators import gear_indicators
 from diagnose.io import Recording, RecordingError, RecordingWarning, read_recording
+from diagnose.report import analyze_recording, format_summary, plot_analysis
 from diagnose.spectral import (
     amplitude_spectrum,
     envelope_autocorrelation,
@@ -27,20 +30,27 @@ from diagnose.tsa import (
 )
 
 __all__: list[str] = [
+    "FEATURE_NAMES",
     "FaultFrequencyEstimate",
+    "GearFeatures",
+    "PhysicsDetector",
     "Recording",
     "RecordingError",
     "RecordingWarning",
     "TSAResult",
     "amplitude_spectrum",
+    "analyze_recording",
     "difference_signal",
     "envelope_autocorrelation",
     "envelope_spectrum",
     "estimate_fault_frequency",
     "fast_kurtogram",
+    "format_summary",
     "gear_indicators",
     "mesh_harmonics",
     "order_spectrum",
+    "physics_score",
+    "plot_analysis",
     "read_recording",
     "real_cepstrum",
     "refine_speed",

@@ -1,1 +1,1 @@
-"""Command modules of the ``gearspall`` CLI registered by ``diagnose`` (see synth.cli)."""
+"""Command modules of the ``gearspall`` CLI that ``diagnose`` registers."""

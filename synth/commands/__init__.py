@@ -1,1 +1,1 @@
-"""Command modules of the ``gearspall`` CLI registered by ``synth`` (see synth.cli)."""
+"""Command modules of the ``gearspall`` CLI that ``synth`` registers."""

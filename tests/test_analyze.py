@@ -1,0 +1,256 @@
+"""``gearspall analyze`` and :func:`diagnose.report.analyze_recording`."""
+
+import json
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from diagnose.io import read_recording
+from diagnose.report import REPORT_KEYS, analyze_recording, format_summary
+from synth.cli import main
+
+FS = 10_000.0
+ZP, ZG = 27, 31
+TRUE_RPM = 606.0  # the "nominal" 600 rpm is off by 1 %: refined on the mesh line
+
+
+def gear_signal(rng, *, n, fault=0.0, rpm=TRUE_RPM, noise=0.2):
+    """Mesh harmonics with gear/pinion sidebands; ``fault`` > 0 adds a pinion tooth fault.
+
+    The fault removes part of the mesh amplitude while one pinion tooth is in
+    mesh and rings a 3 kHz resonance at that instant, once per revolution.
+    """
+    t = np.arange(n) / FS
+    fp = rpm / 60.0
+    fg = fp * ZP / ZG
+    fm = ZP * fp
+    am = 1 + 0.05 * np.cos(2 * np.pi * fg * t + 0.3)
+    x = am * (np.cos(2 * np.pi * fm * t) + 0.4 * np.cos(4 * np.pi * fm * t + 0.5))
+    if fault:
+        frac = (t * fp) % 1.0
+        x = x * np.where(frac < 1.0 / ZP, 1 - fault, 1.0)
+        ring = np.exp(-600 * t[:150]) * np.sin(2 * np.pi * 3000 * t[:150])
+        for s in (np.arange(0, t[-1], 1 / fp) * FS).astype(int)[:-1]:
+            x[s : s + 150] += 2 * fault * ring
+    return x + noise * rng.normal(size=n)
+
+
+def write_csv(path, x, *, fs_line=True, speed_line=True, tach=None, rpm=TRUE_RPM):
+    n = x.size
+    t = np.arange(n) / FS
+    cols = [t, x]
+    header = ["time [s]", "acc [m/s^2]"]
+    if tach is not None:
+        cols.append(tach)
+        header.append("tach [V]")
+    lines = ["# source: tests/test_analyze.py"]
+    if fs_line:
+        lines.append(f"# sample_rate_hz: {FS:g}")
+    if speed_line:
+        lines.append("# speed_rpm: 600")
+    if not fs_line:  # no time column either: the caller must give --fs
+        cols, header = cols[1:], header[1:]
+    lines.append(",".join(header))
+    body = np.column_stack(cols)
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+        np.savetxt(fh, body, delimiter=",", fmt="%.17g")
+    return path
+
+
+def tach_pulses(n, rpm=TRUE_RPM):
+    t = np.arange(n) / FS
+    return np.where((t * rpm / 60.0) % 1.0 < 0.05, 5.0, 0.0)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(11)
+
+
+@pytest.fixture
+def faulty_csv(tmp_path, rng):
+    return write_csv(tmp_path / "faulty.csv", gear_signal(rng, n=40_000, fault=0.5))
+
+
+@pytest.fixture
+def healthy_csv(tmp_path, rng):
+    return write_csv(tmp_path / "healthy.csv", gear_signal(rng, n=40_000))
+
+
+def run_cli(*argv):
+    return main(["analyze", *map(str, argv)])
+
+
+def test_json_has_the_stable_keys(tmp_path, faulty_csv, capsys):
+    out = tmp_path / "r.json"
+    assert run_cli(faulty_csv, "--teeth", ZP, ZG, "--rpm", 600, "--json", out) == 0
+    r = json.loads(out.read_text())
+    assert tuple(r) == REPORT_KEYS
+    for key in ("mesh_frequency_hz", "shaft_frequency_hz", "fault_frequency_hz",
+                "harmonics", "sidebands", "indicators", "verdict", "rpm_refined"):
+        assert key in r
+    assert set(r["verdict"]) >= {"spall_detected", "score", "suspect_shaft"}
+    # the nominal 600 rpm is refined to the true 606 rpm on the mesh line
+    assert r["rpm_nominal"] == 600
+    assert_allclose(r["rpm_refined"], TRUE_RPM, rtol=2e-4)
+    assert_allclose(r["shaft_frequency_hz"], TRUE_RPM / 60, rtol=2e-4)
+    assert_allclose(r["mesh_frequency_hz"], ZP * TRUE_RPM / 60, rtol=2e-4)
+    assert_allclose(r["harmonics"][0]["frequency_hz"], ZP * TRUE_RPM / 60, rtol=1e-4)
+    assert {row["shaft"] for row in r["sidebands"]} == {"pinion", "gear"}
+    # one impact per pinion revolution: the fault frequency is the pinion rate
+    assert_allclose(r["fault_frequency_hz"], TRUE_RPM / 60, rtol=0.01)
+    assert r["fault_frequency"]["nearest_shaft"] == "pinion"
+    assert set(r["indicators"]) == {"signal", "pinion", "gear"}
+    assert "fm4" in r["indicators"]["pinion"] and "na4" in r["indicators"]["gear"]
+    # no baseline and no threshold: the score is reported, not judged
+    assert r["verdict"]["spall_detected"] is None
+    assert r["verdict"]["suspect_shaft"] is None
+    text = capsys.readouterr().out
+    for phrase in ("mesh frequency", "mesh harmonics", "sidebands", "fault frequency",
+                   "pinion TSA", "verdict"):
+        assert phrase in text
+
+
+def test_speed_from_the_recordings_metadata(faulty_csv):
+    rec = read_recording(faulty_csv)
+    r = analyze_recording(rec, teeth=(ZP, ZG))  # speed_rpm: 600 in the file
+    assert r["rpm_nominal"] == 600
+    assert_allclose(r["rpm_refined"], TRUE_RPM, rtol=2e-4)
+
+
+def test_tach_channel(tmp_path, rng):
+    x = gear_signal(rng, n=40_000, fault=0.5)
+    path = write_csv(tmp_path / "tach.csv", x, tach=tach_pulses(x.size), speed_line=False)
+    out = tmp_path / "r.json"
+    assert run_cli(path, "--teeth", ZP, ZG, "--tach-channel", "tach", "--json", out) == 0
+    r = json.loads(out.read_text())
+    assert r["rpm_source"].startswith("tach pulses")
+    assert r["rpm_nominal"] is None
+    assert_allclose(r["rpm_refined"], TRUE_RPM, rtol=1e-3)
+    assert r["channel"] == "acc"
+
+
+def test_rpm_tach_channel(tmp_path, rng):
+    # a speed channel (named like rpm/speed) is read as rpm and averaged
+    x = gear_signal(rng, n=20_000)
+    path = tmp_path / "speed.csv"
+    t = np.arange(x.size) / FS
+    with open(path, "w") as fh:
+        fh.write(f"# sample_rate_hz: {FS:g}\ntime [s],acc [m/s^2],speed [rpm]\n")
+        np.savetxt(fh, np.column_stack([t, x, np.full(x.size, TRUE_RPM)]),
+                   delimiter=",", fmt="%.17g")
+    r = analyze_recording(read_recording(path, tach="speed"), teeth=(ZP, ZG),
+                          tach_channel="speed")
+    assert r["rpm_source"].startswith("tach rpm")
+    assert_allclose(r["rpm_refined"], TRUE_RPM, rtol=1e-12)
+
+
+def test_baseline_calibrates_the_verdict_and_names_the_shaft(tmp_path, rng):
+    # healthy recordings of the "same machine", 3x longer: 6 healthy segments
+    base = [write_csv(tmp_path / f"h{i}.csv", gear_signal(rng, n=60_000)) for i in (1, 2)]
+    faulty = write_csv(tmp_path / "f.csv", gear_signal(rng, n=20_000, fault=0.5))
+    healthy = write_csv(tmp_path / "h.csv", gear_signal(rng, n=20_000))
+    verdicts = {}
+    for name, path in (("faulty", faulty), ("healthy", healthy)):
+        out = tmp_path / f"{name}.json"
+        assert run_cli(path, "--teeth", ZP, ZG, "--rpm", 600, "--baseline", *base,
+                       "--json", out) == 0
+        verdicts[name] = json.loads(out.read_text())["verdict"]
+    assert verdicts["faulty"]["spall_detected"] is True
+    assert verdicts["faulty"]["suspect_shaft"] == "pinion"
+    assert verdicts["faulty"]["score"] > verdicts["faulty"]["threshold"]
+    assert verdicts["healthy"]["spall_detected"] is False
+    assert "healthy baseline: 6 segments" in verdicts["healthy"]["threshold_source"]
+
+
+@pytest.mark.parametrize(("threshold", "detected"), [(-100.0, True), (100.0, False)])
+def test_explicit_threshold(tmp_path, faulty_csv, threshold, detected):
+    out = tmp_path / "r.json"
+    assert run_cli(faulty_csv, "--teeth", ZP, ZG, "--rpm", 600,
+                   f"--threshold={threshold}", "--json", out) == 0
+    v = json.loads(out.read_text())["verdict"]
+    assert v["spall_detected"] is detected
+    assert v["threshold"] == threshold
+    assert v["suspect_shaft"] in ("pinion", "gear")
+
+
+def test_plot_is_written(tmp_path, faulty_csv):
+    png = tmp_path / "report.png"
+    assert run_cli(faulty_csv, "--teeth", ZP, ZG, "--rpm", 600, "--plot", png) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_fs_from_the_command_line(tmp_path, rng):
+    path = write_csv(tmp_path / "nofs.csv", gear_signal(rng, n=20_000), fs_line=False)
+    out = tmp_path / "r.json"
+    assert run_cli(path, "--teeth", ZP, ZG, "--rpm", 600, "--fs", FS, "--json", out) == 0
+    assert json.loads(out.read_text())["fs_hz"] == FS
+
+
+def test_default_channel_is_the_first_accelerometer(tmp_path, rng):
+    # simulated recordings start with displacement columns; analyse acceleration
+    x = gear_signal(rng, n=20_000)
+    t = np.arange(x.size) / FS
+    path = tmp_path / "multi.csv"
+    with open(path, "w") as fh:
+        fh.write(f"# sample_rate_hz: {FS:g}\n# speed_rpm: 600\n"
+                 "time [s],x_p [m],ay_p [m/s^2]\n")
+        np.savetxt(fh, np.column_stack([t, 1e-6 * x, x]), delimiter=",", fmt="%.17g")
+    assert analyze_recording(read_recording(path), teeth=(ZP, ZG))["channel"] == "ay_p"
+
+
+def test_summary_of_a_report(faulty_csv):
+    r = analyze_recording(read_recording(faulty_csv), teeth=(ZP, ZG), rpm=600.0,
+                          threshold_db=-100.0)
+    text = format_summary(r)
+    assert "verdict: SPALL/LOCALIZED FAULT DETECTED" in text
+    assert f"teeth {ZP}/{ZG}" in text
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--teeth", "1", "31", "--rpm", "600"], "pinion tooth count must be an integer >= 3"),
+        (["--teeth", "27", "31", "--rpm", "600", "--channel", "nope"], "no channel 'nope'"),
+        (["--teeth", "27", "31", "--rpm", "60000"], "above Nyquist"),
+        (["--teeth", "27", "31", "--rpm", "-5"], "rpm must be a number > 0"),
+        (["--teeth", "27", "31", "--tach-channel", "nope"], "nope"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(faulty_csv, capsys, extra, message):
+    assert main(["analyze", str(faulty_csv), *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith("gearspall analyze: error:")
+    assert message in err
+
+
+def test_missing_file_and_missing_speed(tmp_path, rng, capsys):
+    assert run_cli(tmp_path / "absent.csv", "--teeth", ZP, ZG, "--rpm", 600) == 2
+    assert "no such file" in capsys.readouterr().err
+    path = write_csv(tmp_path / "nospeed.csv", gear_signal(rng, n=20_000),
+                     speed_line=False)
+    assert run_cli(path, "--teeth", ZP, ZG) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "no speed" in err
+
+
+def test_missing_sampling_rate_is_refused(tmp_path, rng, capsys):
+    path = write_csv(tmp_path / "nofs.csv", gear_signal(rng, n=2000), fs_line=False)
+    assert run_cli(path, "--teeth", ZP, ZG, "--rpm", 600) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "gearspall analyze: error:" in err
+
+
+def test_rpm_and_tach_are_exclusive(faulty_csv):
+    with pytest.raises(SystemExit) as exc:
+        run_cli(faulty_csv, "--teeth", ZP, ZG, "--rpm", 600, "--tach-channel", "tach")
+    assert exc.value.code == 2
+
+
+def test_too_short_for_one_revolution(tmp_path, rng, capsys):
+    path = write_csv(tmp_path / "short.csv", gear_signal(rng, n=500))
+    assert run_cli(path, "--teeth", ZP, ZG, "--rpm", 600) == 2
+    assert "less than one pinion revolution" in capsys.readouterr().err
