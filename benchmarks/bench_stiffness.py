@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import statistics
 import subprocess
 import sys
@@ -61,22 +60,6 @@ print(json.dumps({"seconds": dt, "n": n_points, "mean": float(np.mean(k)),
                   "contact_ratio": float(mesh.contact_ratio)}))
 """
 
-
-def ordinary_pair() -> GearPair:
-    """Healthy 62/62, m = 2 mm, 20 deg pair (contact ratio < 2) for the ROSS comparison."""
-    return GearPair(
-        z_pinion=62,
-        z_gear=62,
-        module=2e-3,
-        pressure_angle=math.radians(20),
-        addendum_coeff=1.0,
-        clearance_coeff=0.25,
-        profile_shift_pinion=0.0,
-        profile_shift_gear=0.0,
-        face_width=0.02,
-        bore_radius_pinion=0.0175,
-        bore_radius_gear=0.0175,
-    )
 
 
 def time_gearspall(
@@ -166,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         f"  target <= 10 ms on one core         : {'met' if ours['warm'] <= 0.010 else 'NOT met'} (warm)"
     )
     if args.ross_python:
-        op = ordinary_pair()
+        op = GearPair.ordinary_example()
         spm = args.ross_spm
         n_ross = op.z_pinion * spm
         ours_h = time_gearspall(op, spm, args.repeat, spalled=False)

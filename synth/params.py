@@ -414,6 +414,28 @@ class GearPair:
         values.update(overrides)
         return cls(**values)
 
+    @classmethod
+    def ordinary_example(cls, **overrides: float) -> GearPair:
+        """Return an ordinary (contact ratio 1.79 < 2) reference pair.
+
+        The 62/62-tooth, m = 2 mm, 20 deg, 20 mm wide pair with 17.5 mm bores
+        used in the documentation of ROSS's ``GearElementTVMS``/``Mesh``; the
+        benchmark compares the two codes on it. Masses and inertias are
+        estimated as steel discs.
+        """
+        values: dict = {
+            "z_pinion": 62,
+            "z_gear": 62,
+            "module": 2e-3,
+            "pressure_angle": math.radians(20.0),
+            "addendum_coeff": 1.0,
+            "face_width": 0.02,
+            "bore_radius_pinion": 0.0175,
+            "bore_radius_gear": 0.0175,
+        }
+        values.update(overrides)
+        return cls(**values)
+
     def _member(self, z: int, x: float, bore: float) -> GearGeometry:
         return _gear_geometry(
             z,

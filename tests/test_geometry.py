@@ -190,19 +190,7 @@ def test_profile_shift_centre_distance():
 
 
 def test_ordinary_pair_builds():
-    pair = GearPair(
-        z_pinion=62,
-        z_gear=62,
-        module=2e-3,
-        pressure_angle=math.radians(20),
-        addendum_coeff=1.0,
-        clearance_coeff=0.25,
-        profile_shift_pinion=0.0,
-        profile_shift_gear=0.0,
-        face_width=0.02,
-        bore_radius_pinion=0.0175,
-        bore_radius_gear=0.0175,
-    )
+    pair = GearPair.ordinary_example()
     assert 1 < pair.contact_ratio < 2
     assert pair.max_pairs_in_contact == 2
     assert pair.masses[0] > 0 and pair.inertias[0] > 0

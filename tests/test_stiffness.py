@@ -35,19 +35,7 @@ def spalled(pair):
 
 
 def ordinary_pair():
-    return GearPair(
-        z_pinion=62,
-        z_gear=62,
-        module=2e-3,
-        pressure_angle=math.radians(20),
-        addendum_coeff=1.0,
-        clearance_coeff=0.25,
-        profile_shift_pinion=0.0,
-        profile_shift_gear=0.0,
-        face_width=0.02,
-        bore_radius_pinion=0.0175,
-        bore_radius_gear=0.0175,
-    )
+    return GearPair.ordinary_example()
 
 
 @pytest.mark.parametrize("spall", [None, Spall.paper(), Spall.paper(placement="chord")])
