@@ -1,0 +1,397 @@
+"""The 6-DOF model: the paper's rig spectra, linear limits, conservation, bad input.
+
+Literature: Cheng et al. 2022 (Machines 10:154) Section 5 / Table 3 (600 rpm rig:
+f_p = 10 Hz, f_m = 270 Hz, fault frequency 10 Hz). Analytic: static deflection,
+eigenvalues of the linearised Eq. 33, torque balance, friction dissipation.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from synth.dynamics import (
+    Backlash,
+    Friction,
+    Integration,
+    Load,
+    ManufacturingErrors,
+    MeshModel,
+    SpeedControl,
+    SpeedProfile,
+    Support,
+    TransmissionError,
+    build_model,
+    linearised_matrices,
+    natural_frequencies,
+    omega_from_rpm,
+    rectangular_stiffness,
+    rpm_from_omega,
+    run_model,
+    simulate,
+)
+from synth.params import GearPair, Spall
+
+PAIR = GearPair.paper()
+LINEAR = dict(
+    backlash=Backlash(enabled=False),
+    friction=Friction(enabled=False),
+    transmission_error=TransmissionError(amplitude=0.0),
+    mesh=MeshModel(constant_stiffness=True),
+)
+
+
+def spectrum(x, fs):
+    x = x - x.mean()
+    w = np.hanning(x.size)
+    return np.fft.rfftfreq(x.size, 1 / fs), 2 * np.abs(np.fft.rfft(x * w)) / w.sum()
+
+
+def line(freq, amp, f0):
+    i = int(np.argmin(np.abs(freq - f0)))
+    return amp[i - 1 : i + 2].max()
+
+
+def sideband_db(freq, amp, f_mesh, f_shaft, n):
+    """Mean of the ±f_shaft sidebands around harmonic n, dB re the harmonic."""
+    sb = 0.5 * (
+        line(freq, amp, n * f_mesh - f_shaft) + line(freq, amp, n * f_mesh + f_shaft)
+    )
+    return 20 * np.log10(sb / line(freq, amp, n * f_mesh))
+
+
+@pytest.fixture(scope="module")
+def rig():
+    """The paper's rig: 600 rpm, 10 kHz, 2 s; healthy, spalled, and with errors."""
+    errors = ManufacturingErrors.random(
+        np.random.default_rng(7), PAIR, eccentricity=10e-6, pitch_error_rms=5e-6
+    )
+    kw = dict(speed_rpm=600, duration=2.0, fs=10_000)
+    return {
+        "healthy": simulate(PAIR, **kw),
+        "spall": simulate(PAIR, Spall.paper(), **kw),
+        "healthy_err": simulate(PAIR, errors=errors, **kw),
+        "spall_err": simulate(PAIR, Spall.paper(), errors=errors, **kw),
+    }
+
+
+def test_rig_spectrum_peaks_at_mesh_harmonics(rig):
+    # Section 5: "Peaks appear in the frequency spectrum at n * f_m"
+    r = rig["healthy"]
+    assert_allclose(PAIR.mesh_frequency(600), 270.0)
+    for channel in ("y_p", "ay_p", "x_p"):
+        freq, amp = spectrum(getattr(r, channel), r.fs)
+        keep = freq > 20
+        top = freq[keep][np.argsort(amp[keep])[::-1][:5]]
+        orders = top / 270.0
+        assert_allclose(orders, np.round(orders), atol=0.01), (channel, top)
+        assert line(freq, amp, 270.0) > 100 * np.median(amp)  # > 40 dB above the floor
+
+
+@pytest.mark.parametrize("channel", ["y_p", "ay_p"])
+def test_spall_gives_10hz_sidebands_healthy_does_not(rig, channel):
+    # y_p: the paper's horizontal displacement of Fig. 17; ay_p its acceleration
+    f, fm = 10.0, 270.0
+    fr, ah = spectrum(getattr(rig["healthy"], channel), 10_000)
+    _, asp = spectrum(getattr(rig["spall"], channel), 10_000)
+    for n in (1, 2, 3):
+        healthy = sideband_db(fr, ah, fm, f, n)
+        spalled = sideband_db(fr, asp, fm, f, n)
+        band = (np.abs(fr - n * fm) < 60) & (np.abs(fr - n * fm) > 2)
+        floor = 20 * np.log10(np.percentile(ah[band], 90) / line(fr, ah, n * fm))
+        assert healthy < floor + 6, (n, healthy, floor)  # nothing above the floor
+        assert spalled > -45, (n, spalled)
+        assert spalled > floor + 15
+
+
+def shaft_order_residual(x, fs, f_shaft=10.0, z=27):
+    """Keep only the pinion-synchronous, non-mesh orders (a TSA residual in frequency)."""
+    spec = np.fft.rfft(x - x.mean())
+    orders = np.fft.rfftfreq(x.size, 1 / fs) / f_shaft
+    keep = (np.abs(orders - np.round(orders)) < 1e-6) & (np.round(orders) % z != 0)
+    spec[~keep] = 0
+    return np.fft.irfft(spec, x.size)
+
+
+def crest(x):
+    return np.abs(x).max() / x.std()
+
+
+def test_spall_impulse_once_per_revolution(rig):
+    # Table 3: fault frequency 10 Hz; Fig. 17b: "a clear periodic impact" every z_p T_m
+    from scipy.signal import find_peaks
+
+    diff = rig["spall"].y_p - rig["healthy"].y_p  # what the spall adds
+    pk, _ = find_peaks(np.abs(diff), height=0.5 * np.abs(diff).max(), distance=500)
+    assert_allclose(np.diff(pk) / 10_000, 0.1, atol=2e-4)  # P2 - P1 = P3 - P2 = 0.1 s
+    assert pk.size >= 19
+    res = shaft_order_residual(rig["spall"].y_p, 10_000)
+    healthy = shaft_order_residual(rig["healthy"].y_p, 10_000)
+    assert crest(res) > 2 * crest(healthy)
+    # one impulse per revolution, where the spalled tooth 0 meets x_start (the
+    # stiffness table's first spalled sample), within a mesh period
+    from synth.stiffness import mesh_stiffness
+
+    k_h = mesh_stiffness(PAIR, None, samples_per_mesh=100).stiffness
+    k_s = mesh_stiffness(PAIR, Spall.paper(), samples_per_mesh=100).stiffness
+    first = np.flatnonzero(k_s < k_h * (1 - 1e-6))[0] / k_h.size  # revolution fraction
+    rev = np.abs(res[:20_000]).reshape(20, 1000)
+    at = np.argmax(rev, axis=1) / 1000
+    assert np.ptp(at) < 0.005
+    assert abs(at[0] - first) < 1 / 27
+
+
+def test_manufacturing_errors_show_sidebands_and_spall_still_stands_out(rig):
+    fr, ah = spectrum(rig["healthy_err"].y_p, 10_000)
+    _, asp = spectrum(rig["spall_err"].y_p, 10_000)
+    _, a0 = spectrum(rig["healthy"].y_p, 10_000)
+    healthy_err = np.array([sideband_db(fr, ah, 270, 10, n) for n in (1, 2, 3)])
+    spall_err = np.array([sideband_db(fr, asp, 270, 10, n) for n in (1, 2, 3)])
+    perfect = np.array([sideband_db(fr, a0, 270, 10, n) for n in (1, 2, 3)])
+    assert np.all(healthy_err > perfect + 30)  # errors give shaft-rate sidebands
+    assert np.all(healthy_err > -60)
+    # the spall still adds sideband energy on top of the errors' (first harmonic)
+    assert spall_err[0] - healthy_err[0] > 3
+    # and its impulse still stands out of the synchronous residual
+    c_err = crest(shaft_order_residual(rig["healthy_err"].y_p, 10_000))
+    c_spall = crest(shaft_order_residual(rig["spall_err"].y_p, 10_000))
+    assert c_spall > 1.4 * c_err
+
+
+def test_mean_speed_held_within_0p1_percent():
+    r = simulate(PAIR, Spall.paper(), speed_rpm=600, duration=2.0, fs=5_000)
+    last = r.time >= r.time[-1] - 1.0
+    t, th = r.time[last], r.theta_p[last]
+    mean_speed = (th[-1] - th[0]) / (t[-1] - t[0])
+    assert abs(mean_speed / (600 * 2 * np.pi / 60) - 1) < 1e-3
+    # without the speed control, friction losses unbalance the fixed torques
+    free = simulate(
+        PAIR, speed_rpm=600, duration=2.0, fs=5_000, drive=SpeedControl(bandwidth_hz=0)
+    )
+    tf, thf = free.time[last], free.theta_p[last]
+    drift = (thf[-1] - thf[0]) / (tf[-1] - tf[0]) / (600 * 2 * np.pi / 60) - 1
+    assert abs(drift) > abs(mean_speed / (600 * 2 * np.pi / 60) - 1)
+
+
+@pytest.mark.parametrize("kind", ["ramp", "fluctuation"])
+def test_speed_profiles_follow_the_prescribed_speed(kind):
+    prof = (
+        SpeedProfile(kind="ramp", end_rpm=900)
+        if kind == "ramp"
+        else SpeedProfile(kind="fluctuation", fluctuation=0.05, fluctuation_hz=2.0)
+    )
+    r = simulate(PAIR, speed_rpm=600, duration=1.0, fs=5_000, profile=prof)
+    w = 600 * 2 * np.pi / 60
+    expect = (
+        w + (900 - 600) * 2 * np.pi / 60 * r.time
+        if kind == "ramp"
+        else w * (1 + 0.05 * np.sin(2 * np.pi * 2.0 * r.time))
+    )
+    # the rotation follows the prescribed angle: the vibration u_p stays small
+    t = r.time
+    if kind == "ramp":
+        big = w * t + 0.5 * (900 - 600) * 2 * np.pi / 60 * t**2
+    else:
+        wf = 2 * np.pi * 2.0
+        big = w * t + w * 0.05 * (1 - np.cos(wf * t)) / wf
+    assert np.max(np.abs(r.theta_p - big)) < 0.1  # rad, vs 63-79 rad turned
+    smooth = np.convolve(r.omega_p, np.ones(185) / 185, mode="same")  # 10 mesh periods
+    assert_allclose(smooth[200:-200], expect[200:-200], rtol=1e-2)
+    inner = slice(50, -50)
+    # the mesh stays locked to the pinion angle: stiffness is a function of θ_p only
+    k_expect = np.interp(np.mod(r.theta_p, 2 * np.pi), *_table_xy(r))
+    assert np.corrcoef(k_expect[inner], r.stiffness[inner])[0, 1] > 0.95
+
+
+def _table_xy(r):
+    from synth.stiffness import mesh_stiffness
+
+    k = mesh_stiffness(PAIR, None, samples_per_mesh=100)
+    return np.r_[k.angle, 2 * np.pi], np.r_[k.stiffness, k.stiffness[0]]
+
+
+def test_static_deflection_and_torque_balance_linear_limit():
+    load = Load(torque=300.0)
+    r = simulate(PAIR, speed_rpm=600, duration=0.5, fs=5_000, load=load, **LINEAR)
+    k = r.stiffness[0]
+    f = 300.0 / PAIR.pinion.base_radius
+    assert_allclose(r.mesh_force.mean() * PAIR.pinion.base_radius, 300.0, rtol=1e-6)
+    assert_allclose(r.delta.mean(), f / k, rtol=1e-6)  # δ = load / stiffness
+    phi = PAIR.working_pressure_angle
+    assert_allclose(r.x_p.mean(), -f * math.cos(phi) / 1e8, rtol=1e-6)
+    assert_allclose(r.y_g.mean(), f * math.sin(phi) / 1e8, rtol=1e-6)
+    assert np.std(r.mesh_force) < 1e-6 * f  # time-invariant: stays at equilibrium
+
+
+def test_mean_mesh_force_times_base_radius_is_input_torque():
+    # with the time-varying stiffness and backlash (no friction) the mean still balances
+    r = simulate(
+        PAIR,
+        Spall.paper(),
+        speed_rpm=600,
+        duration=1.0,
+        fs=10_000,
+        friction=Friction(enabled=False),
+    )
+    assert_allclose(
+        r.mesh_force.mean() * PAIR.pinion.base_radius, r.input_torque, rtol=2e-3
+    )
+    assert_allclose(r.drive_torque.mean(), r.input_torque, rtol=2e-3)
+
+
+def test_friction_dissipates_and_loss_is_small():
+    m = build_model(PAIR, speed_rpm=600, duration=0.1, fs=10_000)
+    from synth import integrate as K
+
+    fmp, fmg = m.ptab[:-1, K.T_FMP], m.ptab[:-1, K.T_FMG]
+    loss_per_load = fmp - fmg * PAIR.pinion.base_radius / PAIR.gear.base_radius
+    assert np.all(loss_per_load >= -1e-15)  # pointwise: friction never supplies power
+    r = simulate(PAIR, speed_rpm=600, duration=1.0, fs=10_000)
+    p_in = np.mean(r.drive_torque * r.omega_p)
+    p_out = (
+        r.input_torque
+        * PAIR.gear.base_radius
+        / PAIR.pinion.base_radius
+        * np.mean(r.omega_g)
+    )
+    efficiency = p_out / p_in
+    assert 0.97 < efficiency < 0.9999  # EHL spur-gear mesh losses are ~0.5-2 %
+
+
+def test_linearised_matrices_one_rigid_mode():
+    m, _, k = linearised_matrices(PAIR, mesh_stiffness=3e8)
+    w = natural_frequencies(m, k)
+    assert w[0] < 1e-3 * w[1]
+    assert np.all(w[1:] > 100)
+    assert_allclose(k, k.T)
+
+
+def test_impulse_response_peaks_match_eigenvalues():
+    pair = dataclasses.replace(PAIR, mesh_damping_ratio=0.002)
+    support = Support(damping_ratio=0.0005)
+    model = build_model(
+        pair,
+        speed_rpm=600,
+        duration=4.0,
+        fs=20_000,
+        load=Load(torque=0.0),
+        support=support,
+        drive=SpeedControl(bandwidth_hz=0),
+        integration=Integration(settle_time=0.0),
+        **LINEAR,
+    )
+    rng = np.random.default_rng(1)
+    y0 = np.zeros(12)
+    y0[:6] = rng.normal(size=6) * np.array([1e-5, 1e-5, 1e-6, 1e-6, 1e-6, 1e-6])
+    y0[6:] = rng.normal(size=6) * 1e-3  # an impulse: velocities and displacements
+    out = run_model(dataclasses.replace(model, y0=y0))[:: model.decimation]
+    fs = 20_000
+    m, _, k = linearised_matrices(
+        pair, mesh_stiffness=float(model.ptab[0, 0]), support=support
+    )
+    w = natural_frequencies(m, k)
+    assert w[0] < 1e-6 * w[-1]  # one rigid-body mode at zero
+    f_modes = w[1:] / (2 * np.pi)
+    # the rigid-body mode: constant momentum, the vibration angle grows linearly
+    j = pair.inertias
+    momentum = (
+        j[0] * out[:, 6] * pair.gear.base_radius
+        + j[1] * out[:, 7] * pair.pinion.base_radius
+    )
+    assert_allclose(momentum, momentum[0], rtol=1e-6, atol=1e-12)
+    found = []
+    for c in (2, 3, 4, 5, 20):  # x_p, x_g, y_p, y_g, δ
+        freq, amp = spectrum(out[:, c], fs)
+        keep = freq > 100
+        fk, ak = freq[keep], amp[keep]
+        from scipy.signal import find_peaks
+
+        idx, _ = find_peaks(ak, height=ak.max() * 1e-4, prominence=ak.max() * 1e-4)
+        found.extend(fk[idx])
+    found = np.array(found)
+    for f in f_modes:
+        assert np.min(np.abs(found - f)) / f < 2e-3, (f, np.sort(found))
+
+
+def test_omega_conversions_round_trip():
+    k = 3.0e8
+    om = omega_from_rpm(PAIR, 600, k)
+    assert_allclose(om, 27 * 20 * np.pi / np.sqrt(k / PAIR.equivalent_mass))
+    assert_allclose(rpm_from_omega(PAIR, om, k), 600)
+    r = simulate(PAIR, speed_rpm=600, duration=0.05, fs=10_000)
+    assert_allclose(r.omega_n, np.sqrt(r.k_mean / PAIR.equivalent_mass))
+    assert 0.07 < r.omega < 0.1  # physics.md §6: the rig is at Ω ≈ 0.083
+
+
+def test_rectangular_table_matches_contact_ratio():
+    t = rectangular_stiffness(PAIR, pair_stiffness=1e8)
+    assert_allclose(t.mean, 1e8 * PAIR.contact_ratio, rtol=2e-2)
+    assert set(np.unique(t.pairs_in_contact)) == {2, 3}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(speed_rpm=-600), "speed_rpm must be > 0"),
+        (dict(speed_rpm=float("nan")), "speed_rpm must be a finite"),
+        (dict(duration=0.0), "duration must be > 0"),
+        (dict(fs=0.0), "fs must be > 0"),
+        (dict(fs=1000.0, max_frequency=800.0), "below twice"),
+        (dict(load=None), None),
+    ],
+)
+def test_bad_input_is_one_line_value_error(kwargs, match):
+    base = dict(speed_rpm=600, duration=0.05, fs=10_000)
+    if "load" in kwargs:
+        with pytest.raises(ValueError, match="power must be a finite"):
+            Load(power=float("nan"))
+        return
+    base.update(kwargs)
+    with pytest.raises(ValueError, match=match) as exc:
+        simulate(PAIR, **base)
+    assert "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: Backlash(half_gap=float("nan")),
+        lambda: Backlash(fractal_dimension=(2.5, 1.1)),
+        lambda: Support(stiffness=-1.0),
+        lambda: Friction(viscosity=float("inf")),
+        lambda: TransmissionError(amplitude=float("nan")),
+        lambda: SpeedProfile(kind="ramp"),
+        lambda: Integration(step=0.0),
+        lambda: ManufacturingErrors(eccentricity_pinion=float("nan")),
+    ],
+)
+def test_bad_parameters_rejected(make):
+    with pytest.raises(ValueError):
+        make()
+
+
+def test_unstable_step_rejected_before_integrating():
+    with pytest.raises(ValueError, match="unstable"):
+        simulate(
+            PAIR,
+            speed_rpm=600,
+            duration=0.05,
+            fs=10_000,
+            integration=Integration(step=1e-4, omega_step=2.5),
+        )
+
+
+def test_divergence_raises_integration_error():
+    from synth.dynamics import IntegrationError
+
+    # the static deflection (~10 µm) exceeds the divergence bound: flagged, no output
+    with pytest.raises(IntegrationError, match="diverged at t ="):
+        simulate(
+            PAIR,
+            speed_rpm=600,
+            duration=0.05,
+            fs=10_000,
+            integration=Integration(max_displacement=1e-9),
+        )

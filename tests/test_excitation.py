@@ -1,0 +1,94 @@
+"""Excitations: Xu's friction (physics.md §4, oracles 11-12), the fractal backlash
+(§5, oracle 13), sliding kinematics, manufacturing errors."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from synth.excitation import (
+    Backlash,
+    ManufacturingErrors,
+    fractal_backlash,
+    hertz_pressure,
+    roughness_normaliser,
+    sliding_kinematics,
+    weierstrass_mandelbrot,
+    xu_friction_coefficient,
+)
+from synth.params import GearPair
+
+PAIR = GearPair.paper()
+
+
+def test_xu_reference_value():
+    # physics.md §8 oracle 11: P_h = 1 GPa, SR = 0.3, V_e = 10 m/s, 10 cP, R = 0.01 m, S = 0.5 um
+    mu = xu_friction_coefficient(
+        0.3, 1e9, 10.0, 0.01, viscosity=10e-3, roughness_rms=0.5e-6
+    )
+    assert_allclose(mu, 0.0210, atol=5e-4)
+
+
+def test_xu_zero_at_pitch_point_and_even_in_sr():
+    mu = xu_friction_coefficient(
+        [0.0, 0.2, -0.2], 0.8e9, 5.0, 0.01, viscosity=20e-3, roughness_rms=0.8e-6
+    )
+    assert mu[0] == 0.0
+    assert_allclose(mu[1], mu[2])
+    with pytest.warns(UserWarning, match="extrapolates"):
+        xu_friction_coefficient(
+            0.2, 0.1e9, 5.0, 0.01, viscosity=20e-3, roughness_rms=0.8e-6
+        )
+
+
+def test_sliding_kinematics_pitch_point():
+    s_pitch = (
+        PAIR.line_of_action_length
+        * PAIR.pinion.base_radius
+        / (PAIR.pinion.base_radius + PAIR.gear.base_radius)
+    )
+    sr, ve, r = sliding_kinematics(
+        PAIR, [s_pitch, PAIR.contact_start, PAIR.contact_end], 62.83
+    )
+    assert_allclose(sr[0], 0.0, atol=1e-12)
+    assert sr[1] < 0 < sr[2]  # approach: pinion slower; recess: pinion faster
+    assert_allclose(ve[0], 62.83 * s_pitch)
+    assert np.all(r > 0)
+
+
+def test_hertz_pressure_closed_form():
+    e = 206e9
+    p = hertz_pressure(1e5, 0.01, youngs_modulus=e, poisson_ratio=0.3)
+    assert_allclose(p, math.sqrt(1e5 * e / (2 * 0.91) / (math.pi * 0.01)))
+
+
+def test_roughness_normaliser_reconstruction():
+    # physics.md §5 table: R_ac(1.1) = 0.799 for lambda = 1.5 (converged at K = 10)
+    assert_allclose(roughness_normaliser(1.1, 1.5, 10), 0.799, atol=2e-3)
+
+
+def test_backlash_ripple_has_requested_roughness():
+    bl = Backlash(half_gap=20e-6)
+    psi = np.linspace(0, 2000 * np.pi, 400_001)
+    b = fractal_backlash(psi, bl)
+    ripple = b - 20e-6
+    # both flanks share the argument (Eq. 28): the ripple's Ra is Ra1 + Ra2
+    assert_allclose(np.mean(np.abs(ripple - ripple.mean())), 1.6e-6, rtol=0.02)
+    assert abs(ripple.mean()) < 0.1e-6
+    assert np.all(fractal_backlash(psi, Backlash(roughness=(0.0, 0.0))) == 20e-6)
+    w = weierstrass_mandelbrot([0.0], dimension=1.5, n_terms=3)
+    assert w[0] == 0.0
+    with pytest.raises(ValueError, match="fractal dimension"):
+        weierstrass_mandelbrot([0.0], dimension=2.0)
+
+
+def test_manufacturing_errors_random_reproducible_and_closed(rng=None):
+    a = ManufacturingErrors.random(np.random.default_rng(3), PAIR, pitch_error_rms=5e-6)
+    b = ManufacturingErrors.random(np.random.default_rng(3), PAIR, pitch_error_rms=5e-6)
+    assert a == b
+    assert len(a.pitch_errors_pinion) == 27 and len(a.pitch_errors_gear) == 31
+    assert abs(np.mean(a.pitch_errors_pinion)) < 1e-15
+    assert a.any and not ManufacturingErrors().any
+    with pytest.raises(ValueError, match="metres"):
+        ManufacturingErrors(eccentricity_gear=0.01)

@@ -1,0 +1,187 @@
+"""The compiled RK4 kernel against its Python twin and against scipy's solve_ivp."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+
+from synth import integrate as K
+from synth.dynamics import (
+    Backlash,
+    Integration,
+    ManufacturingErrors,
+    SpeedProfile,
+    build_model,
+    run_model,
+)
+from synth.params import GearPair, Spall
+
+PAIR = GearPair.paper()
+
+
+def backlash_series(model):
+    """b(t) = b0 - sum_k a_k sin(lambda^k z_p w0 t) (constant speed), amplitudes a_k."""
+    from synth.excitation import roughness_normaliser
+
+    bl, n = model.backlash, model.wm_terms
+    if model.btab.shape[0] == 1:
+        return float(model.btab[0]), np.zeros(0), np.zeros(0)
+    amps = np.zeros(n)
+    for ra, d in zip(bl.roughness, bl.fractal_dimension, strict=True):
+        amps += (
+            ra
+            / roughness_normaliser(d, bl.scale, n)
+            * bl.scale ** ((d - 2) * np.arange(n))
+        )
+    rate = bl.scale ** np.arange(n) * PAIR.z_pinion * model.par[K.P_W0]
+    return bl.half_gap, amps, rate
+
+
+def compiled_rhs(model):
+    """solve_ivp right-hand side: the compiled rhs, the backlash series summed here."""
+    assert model.par[K.P_PROF] == 0  # constant speed: Θ_p = ω0 t
+    dy = np.empty(12)
+    aux = np.empty(5)
+    b0, amps, rate = backlash_series(model)
+
+    def f(t, y):
+        b = b0 - float(np.dot(amps, np.sin(rate * t))) if amps.size else b0
+        K.rhs(t, y, b, model.par, model.ptab, model.gtab, dy, aux)
+        return dy.copy()
+
+    return f
+
+
+def reference(model, t_eval):
+    atol = np.r_[
+        np.full(2, 1e-14), np.full(4, 1e-15), np.full(2, 1e-11), np.full(4, 1e-12)
+    ]
+    sol = solve_ivp(
+        compiled_rhs(model),
+        (t_eval[0], t_eval[-1]),
+        model.y0,
+        method="DOP853",
+        rtol=1e-10,
+        atol=atol,
+        t_eval=t_eval,
+    )
+    assert sol.success, sol.message
+    return sol.y.T
+
+
+def relative_l2(out, ref):
+    """Per displacement channel: |error| / |fluctuation of the reference| (strict)."""
+    errs = []
+    for c in range(6):
+        r = ref[:, c]
+        errs.append(np.linalg.norm(out[:, c] - r) / np.linalg.norm(r - r.mean()))
+    return max(errs)
+
+
+def test_backlash_series_matches_table():
+    m = build_model(PAIR, speed_rpm=600, duration=0.01, fs=10_000)
+    b0, amps, rate = backlash_series(m)
+    t = m.t0 + 0.5 * m.step * np.arange(m.btab.size)
+    direct = b0 - np.sin(np.outer(t, rate)) @ amps
+    assert_allclose(m.btab, direct, rtol=0, atol=1e-12)
+    assert_allclose([m.backlash_at(float(t[7]))], [m.btab[7]], atol=1e-12)
+
+
+@pytest.mark.filterwarnings("ignore:Xu's friction fit extrapolates")
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {},
+        dict(spall=Spall.paper()),
+        dict(errors=ManufacturingErrors.random(np.random.default_rng(0), PAIR)),
+        dict(
+            profile=SpeedProfile(
+                kind="fluctuation", fluctuation=0.1, fluctuation_hz=3.0
+            )
+        ),
+        dict(backlash=Backlash(half_gap=1e-5, roughness=(0.0, 0.0)), speed_rpm=7000.0),
+    ],
+)
+def test_python_rhs_equals_compiled_rhs(kw, rng):
+    spall = kw.pop("spall", None)
+    rpm = kw.pop("speed_rpm", 600.0)
+    m = build_model(PAIR, spall, speed_rpm=rpm, duration=0.05, fs=10_000, **kw)
+    dy = np.empty(12)
+    aux = np.empty(5)
+    for _ in range(20):
+        t = float(rng.uniform(0, 0.05))
+        y = (
+            m.y0
+            + rng.normal(size=12)
+            * np.r_[1e-4, 1e-4, np.full(4, 2e-6), np.full(6, 1e-2)]
+        )
+        K.rhs(t, y, m.backlash_at(t), m.par, m.ptab, m.gtab, dy, aux)
+        assert_allclose(m.rhs(t, y), dy, rtol=1e-9, atol=1e-9)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
+
+
+@pytest.mark.slow
+def test_rk4_matches_solve_ivp_dop853_over_50_mesh_periods():
+    # the healthy 600 rpm rig case, default step, 50 mesh periods
+    fs = 10_000.0
+    duration = 50 / 270
+    m = build_model(
+        PAIR,
+        speed_rpm=600,
+        duration=duration,
+        fs=fs,
+        integration=Integration(settle_time=0.0),
+    )
+    out = run_model(m)[:: m.decimation]
+    t = np.arange(out.shape[0]) / fs
+    ref = reference(m, t)
+    err = relative_l2(out, ref)
+    print(f"RK4 vs DOP853: relative L2 error {err:.3g} at h = {m.step:.3g} s")
+    assert err <= 1e-3, err
+
+
+def test_rk4_is_fourth_order_on_a_smooth_problem():
+    # constant stiffness, no gap, no TE (tables are piecewise linear, hence not
+    # smooth): a linear ODE; halving h divides the error by ~16
+    from synth.dynamics import Friction, MeshModel, TransmissionError
+
+    kw = dict(
+        speed_rpm=600,
+        duration=0.01,
+        fs=10_000,
+        mesh=MeshModel(constant_stiffness=True),
+        backlash=Backlash(enabled=False),
+        friction=Friction(enabled=False),
+        transmission_error=TransmissionError(amplitude=0.0),
+        integration=Integration(settle_time=0.0),
+    )
+    errs = []
+    for h in (3e-5, 1.5e-5, 7.5e-6):
+        m = build_model(
+            PAIR, **kw | {"integration": Integration(settle_time=0.0, step=h)}
+        )
+        y0 = m.y0.copy()
+        y0[8] += 1e-3
+        m = m.__class__(
+            **{**{f: getattr(m, f) for f in m.__dataclass_fields__}, "y0": y0}
+        )
+        out = run_model(m)[:: m.decimation]
+        ref = reference(m, np.arange(out.shape[0]) / 10_000)
+        errs.append(np.abs(out[:, :6] - ref[:, :6]).max())
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all(ratios > 6) and ratios[-1] > 12, (errs, ratios)  # 2^4 = 16
+
+
+def test_default_step_from_highest_mode_and_mesh():
+    m = build_model(PAIR, speed_rpm=600, duration=0.01, fs=10_000)
+    w_max = m.natural_frequencies[-1]
+    assert m.step * w_max <= 0.35 + 1e-12
+    assert math.isclose(1 / (m.step * 10_000), m.decimation)
+    fast = build_model(PAIR, speed_rpm=9000, duration=0.01, fs=10_000)
+    assert fast.step <= 2 * math.pi / (27 * 9000 * 2 * math.pi / 60) / 40 + 1e-15
