@@ -1,0 +1,500 @@
+"""Sensor model: from the simulated bearing motion to what an accelerometer records.
+
+The dynamics return the accelerations of the pinion and gear centres at the
+integrator's rate. A recorded signal differs from them in four ways, applied
+here in this order (:func:`measure`):
+
+1. **Transfer path.** Housing and mount between bearing and accelerometer
+   form a structural resonance: a base-excited single-degree-of-freedom
+   transmissibility (:func:`transfer_path_sos`), applied at the integrator
+   rate so that no content above the output Nyquist frequency is folded.
+2. **Anti-aliasing and sampling.** A causal elliptic low-pass, flat to
+   0.4 fs and 80 dB down from fs/2 (:func:`anti_alias_sos`), then sampling
+   at the output rate (every k-th sample for an integer rate ratio, linear
+   interpolation otherwise).
+3. **Noise.** White Gaussian noise per channel at a signal-to-noise ratio
+   relative to that channel's own noise-free power (:func:`add_noise`).
+4. **Tach.** A once-per-revolution 0-5 V pulse whose rising edge crosses
+   2.5 V at pinion angle 0 (mod 2 pi), the angle where pinion tooth 0
+   enters mesh (docs/conventions.md), stored as a channel (:func:`tach_signal`).
+
+Channels (:data:`CHANNELS`): accelerometers on the pinion and gear bearing
+housings along x (perpendicular to the line of centres, the paper's
+vertical) and y (along the line of centres, the paper's horizontal; ``y_p``
+is the horizontal accelerometer of the paper's Fig. 17), then the tach.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import signal
+
+__all__ = [
+    "ACCELEROMETERS",
+    "CHANNELS",
+    "STANDARD_GRAVITY",
+    "Channel",
+    "SensorModel",
+    "add_noise",
+    "anti_alias_sos",
+    "measure",
+    "sample",
+    "tach_signal",
+    "transfer_path_sos",
+]
+
+STANDARD_GRAVITY = 9.80665
+"""Standard gravity, for signals stored in g [m/s^2]."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Channel:
+    """One stored channel.
+
+    Parameters
+    ----------
+    name : str
+        Column name in ``signals`` and the labels.
+    unit : str
+        Unit of the stored values ("m/s^2", "g" or "V").
+    source : str
+        The simulated quantity it measures (a ``Response`` attribute).
+    orientation : str
+        Where the sensor sits and which way it points.
+    """
+
+    name: str
+    unit: str
+    source: str
+    orientation: str
+
+
+_X = "x: perpendicular to the line of centres (the paper's vertical)"
+_Y = "y: along the line of centres (the paper's horizontal)"
+ACCELEROMETERS: tuple[Channel, ...] = (
+    Channel(
+        name="acc_pinion_x",
+        unit="m/s^2",
+        source="ax_p",
+        orientation=f"pinion bearing housing, {_X}",
+    ),
+    Channel(
+        name="acc_pinion_y",
+        unit="m/s^2",
+        source="ay_p",
+        orientation=f"pinion bearing housing, {_Y}",
+    ),
+    Channel(
+        name="acc_gear_x",
+        unit="m/s^2",
+        source="ax_g",
+        orientation=f"gear bearing housing, {_X}",
+    ),
+    Channel(
+        name="acc_gear_y",
+        unit="m/s^2",
+        source="ay_g",
+        orientation=f"gear bearing housing, {_Y}",
+    ),
+)
+"""The accelerometer channels, in stored order (unit before any conversion to g)."""
+
+TACH = Channel(
+    name="tach",
+    unit="V",
+    source="theta_p",
+    orientation="once per pinion revolution; rising edge through 2.5 V at pinion "
+    "angle 0 (tooth 0 enters mesh)",
+)
+
+CHANNELS: tuple[Channel, ...] = (*ACCELEROMETERS, TACH)
+"""All stored channels in ``signals`` order, accelerations in m/s^2."""
+
+
+def channels_for(unit: str) -> tuple[Channel, ...]:
+    """Return :data:`CHANNELS` with the accelerometers in ``unit`` ("m/s^2" or "g")."""
+    if unit not in ("m/s^2", "g"):
+        raise ValueError(f"unit must be 'm/s^2' or 'g', got {unit!r}")
+    return (*(replace(c, unit=unit) for c in ACCELEROMETERS), TACH)
+
+
+def transfer_path_sos(
+    resonance_frequency: float, damping_ratio: float, fs: float
+) -> NDArray[np.float64]:
+    r"""Digital transmissibility of one structural resonance (base excitation).
+
+    Parameters
+    ----------
+    resonance_frequency : float
+        Natural frequency :math:`f_n` of the housing/mount [Hz]; below
+        ``0.45 * fs``.
+    damping_ratio : float
+        Damping ratio :math:`\zeta`, in (0, 1) [-].
+    fs : float
+        Rate of the signal it filters (the integrator rate) [Hz].
+
+    Returns
+    -------
+    sos : ndarray, shape (1, 6)
+        Second-order section for :func:`scipy.signal.sosfilt`.
+
+    Notes
+    -----
+    Absolute acceleration of a mass on a spring-damper whose base moves
+    with the bearing:
+
+    .. math::
+        H(s) = \frac{2\zeta\omega_n s + \omega_n^2}{s^2 + 2\zeta\omega_n s
+        + \omega_n^2},\qquad \omega_n = 2\pi f_n,
+
+    unit gain at low frequency, a peak of about :math:`1/(2\zeta)` at
+    :math:`f_n`, roll-off of 20 dB/decade above. Discretised by the bilinear
+    transform pre-warped at :math:`f_n`, so the peak stays at :math:`f_n`.
+
+    Examples
+    --------
+    >>> sos = transfer_path_sos(3000.0, 0.05, 200_000.0)
+    >>> _, h = signal.sosfreqz(sos, worN=[0.0, 3000.0], fs=200_000.0)
+    >>> np.round(np.abs(h), 2)
+    array([ 1.  , 10.05])
+    """
+    if not (math.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs must be > 0, got {fs!r}")
+    if not (0 < resonance_frequency < 0.45 * fs):
+        raise ValueError(
+            f"resonance_frequency must be in (0, 0.45 fs) = (0, {0.45 * fs:.6g}) Hz, "
+            f"got {resonance_frequency!r}"
+        )
+    if not (0 < damping_ratio < 1):
+        raise ValueError(f"damping_ratio must be in (0, 1), got {damping_ratio!r}")
+    wn = 2 * fs * math.tan(math.pi * resonance_frequency / fs)  # pre-warped [rad/s]
+    b = [2 * damping_ratio * wn, wn**2]
+    a = [1.0, 2 * damping_ratio * wn, wn**2]
+    bz, az = signal.bilinear(b, a, fs=fs)
+    return signal.tf2sos(bz, az)
+
+
+def anti_alias_sos(
+    fs_in: float,
+    fs_out: float,
+    *,
+    passband: float = 0.4,
+    stopband: float = 0.5,
+    ripple_db: float = 0.1,
+    attenuation_db: float = 80.0,
+) -> NDArray[np.float64]:
+    """Causal elliptic anti-aliasing low-pass before sampling at ``fs_out``.
+
+    Parameters
+    ----------
+    fs_in : float
+        Rate of the filtered signal [Hz].
+    fs_out : float
+        Output sampling rate [Hz], <= ``fs_in``.
+    passband : float, default 0.4
+        Passband edge as a fraction of ``fs_out`` [-].
+    stopband : float, default 0.5
+        Stopband edge as a fraction of ``fs_out`` [-] (0.5: Nyquist).
+    ripple_db : float, default 0.1
+        Largest passband ripple [dB].
+    attenuation_db : float, default 80.0
+        Smallest stopband attenuation [dB].
+
+    Returns
+    -------
+    sos : ndarray, shape (n_sections, 6)
+
+    Notes
+    -----
+    Like the digital filter of a sigma-delta DAQ: flat within 0.1 dB to
+    0.4 fs_out and at least 80 dB down from the output Nyquist frequency on,
+    so nothing folds back into the band (order from
+    :func:`scipy.signal.ellipord`, 9-10 here).
+    """
+    if not (0 < fs_out <= fs_in):
+        raise ValueError(
+            f"fs_out must be in (0, fs_in = {fs_in:.6g}] Hz, got {fs_out!r}"
+        )
+    if not (0 < passband < stopband <= 0.5):
+        raise ValueError(
+            f"need 0 < passband < stopband <= 0.5 (fractions of fs_out), got "
+            f"{passband!r}, {stopband!r}"
+        )
+    wp, ws = passband * fs_out, stopband * fs_out
+    order, wn = signal.ellipord(wp, ws, ripple_db, attenuation_db, fs=fs_in)
+    return signal.ellip(
+        order, ripple_db, attenuation_db, wn, btype="low", output="sos", fs=fs_in
+    )
+
+
+def sample(
+    x: NDArray[np.float64], fs_in: float, fs_out: float, n_out: int, *, start: int = 0
+) -> NDArray[np.float64]:
+    """Sample ``x`` (..., n_in) taken at ``fs_in`` at the output rate.
+
+    Parameters
+    ----------
+    x : ndarray, shape (..., n_in)
+        Band-limited signal at ``fs_in`` [any unit].
+    fs_in, fs_out : float
+        Input and output rates [Hz].
+    n_out : int
+        Samples to return [-].
+    start : int, default 0
+        Input sample where output sample 0 lies [-].
+
+    Returns
+    -------
+    ndarray, shape (..., n_out)
+        ``x[..., start::k]`` when ``k = fs_in / fs_out`` is an integer, else
+        linear interpolation at ``start + n fs_in / fs_out``.
+    """
+    ratio = fs_in / fs_out
+    k = round(ratio)
+    if abs(ratio - k) < 1e-9 * ratio:
+        out = x[..., start : start + k * n_out : k]
+    else:
+        pos = start + np.arange(n_out) * ratio
+        idx = np.arange(x.shape[-1])
+        out = np.stack([np.interp(pos, idx, row) for row in x.reshape(-1, x.shape[-1])])
+        out = out.reshape(*x.shape[:-1], n_out)
+    if out.shape[-1] != n_out:
+        raise ValueError(
+            f"the input holds {x.shape[-1]} samples at {fs_in:.6g} Hz, too few for "
+            f"{n_out} output samples at {fs_out:.6g} Hz from sample {start}"
+        )
+    return out
+
+
+def add_noise(
+    x: NDArray[np.float64], snr_db: float, rng: np.random.Generator
+) -> NDArray[np.float64]:
+    r"""Add white Gaussian noise at a signal-to-noise ratio, per channel.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n_channels, n_samples)
+        Noise-free signals [any unit].
+    snr_db : float
+        :math:`10\log_{10}(P_x/P_n)` [dB], where :math:`P_x` is the mean
+        square of each channel; ``inf`` adds nothing.
+    rng : numpy.random.Generator
+        Source of the noise.
+
+    Returns
+    -------
+    ndarray, shape (n_channels, n_samples)
+        ``x`` plus noise of standard deviation
+        :math:`\sqrt{P_x 10^{-\mathrm{SNR}/10}}` per channel.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if math.isnan(snr_db):
+        raise ValueError("snr_db must be a number, got nan")
+    if snr_db == math.inf:
+        return x.copy()
+    power = np.mean(x**2, axis=-1, keepdims=True)
+    sigma = np.sqrt(power * 10.0 ** (-snr_db / 10.0))
+    return x + sigma * rng.standard_normal(x.shape)
+
+
+def tach_signal(
+    theta: ArrayLike,
+    *,
+    amplitude: float = 5.0,
+    duty: float = 0.05,
+    edge_samples: float = 2.0,
+) -> NDArray[np.float64]:
+    r"""Once-per-revolution tach pulse train from the sampled pinion angle.
+
+    Parameters
+    ----------
+    theta : array_like, shape (n_samples,)
+        Total pinion angle at the output samples [rad], increasing.
+    amplitude : float, default 5.0
+        High level [V].
+    duty : float, default 0.05
+        Fraction of a revolution the pulse stays high [-].
+    edge_samples : float, default 2.0
+        Rise and fall time in output samples [-]; a finite edge lets a
+        reader place the crossing between samples.
+
+    Returns
+    -------
+    ndarray, shape (n_samples,)
+        0 V low, ``amplitude`` high; rises through ``amplitude/2`` exactly
+        at :math:`\theta \equiv 0 \pmod{2\pi}` (linearly interpolated
+        between samples), falls at :math:`2\pi\,\mathrm{duty}`.
+    """
+    theta = np.asarray(theta, dtype=np.float64)
+    if not 0 < duty < 0.5:
+        raise ValueError(f"duty must be in (0, 0.5), got {duty!r}")
+    step = np.abs(np.gradient(theta)) if theta.size > 1 else np.ones_like(theta)
+    width = np.minimum(edge_samples * step, math.pi * duty)  # edge width [rad]
+    phase = np.mod(theta, 2 * math.pi)
+    signed = np.where(phase < math.pi, phase, phase - 2 * math.pi)  # distance from 0
+    rise = np.clip(0.5 + signed / width, 0.0, 1.0)
+    fall = np.clip(0.5 + (2 * math.pi * duty - signed) / width, 0.0, 1.0)
+    return amplitude * np.minimum(rise, fall)
+
+
+def measure(
+    acceleration: ArrayLike,
+    theta_p: ArrayLike,
+    *,
+    fs_in: float,
+    fs: float,
+    n_samples: int,
+    resonance_frequency: float,
+    resonance_damping: float,
+    snr_db: float,
+    rng: np.random.Generator,
+    unit: str = "m/s^2",
+    skip: int = 0,
+) -> NDArray[np.float32]:
+    """Turn simulated bearing accelerations and the pinion angle into recordings.
+
+    Parameters
+    ----------
+    acceleration : array_like, shape (4, n_in)
+        Accelerations ``ax_p, ay_p, ax_g, ay_g`` at the integrator rate
+        [m/s^2] (the order of :data:`ACCELEROMETERS`).
+    theta_p : array_like, shape (n_in,)
+        Total pinion angle at the same instants [rad].
+    fs_in : float
+        Integrator (input) rate [Hz].
+    fs : float
+        Output sampling rate [Hz].
+    n_samples : int
+        Output samples per channel [-].
+    resonance_frequency, resonance_damping : float
+        Transfer-path resonance [Hz] and damping ratio [-]
+        (:func:`transfer_path_sos`).
+    snr_db : float
+        Noise level of every accelerometer channel [dB] (:func:`add_noise`).
+    rng : numpy.random.Generator
+        Source of the noise.
+    unit : {"m/s^2", "g"}, default "m/s^2"
+        Unit of the stored accelerations.
+    skip : int, default 0
+        Input samples to drop first, so that the filters' start-up
+        transients stay out of the record [-].
+
+    Returns
+    -------
+    ndarray of float32, shape (5, n_samples)
+        Channels in :data:`CHANNELS` order; the tach in V.
+
+    Examples
+    --------
+    >>> fs_in, fs = 80_000.0, 10_000.0
+    >>> t = np.arange(8_800) / fs_in
+    >>> acc = np.tile(np.sin(2 * np.pi * 270 * t), (4, 1))
+    >>> out = measure(acc, 2 * np.pi * 10 * t, fs_in=fs_in, fs=fs, n_samples=1000,
+    ...               resonance_frequency=3e3, resonance_damping=0.05, snr_db=np.inf,
+    ...               rng=np.random.default_rng(0), skip=800)
+    >>> out.shape, out.dtype, round(float(out[0].std() * np.sqrt(2)), 2)
+    ((5, 1000), dtype('float32'), 1.01)
+    """
+    acc = np.asarray(acceleration, dtype=np.float64)
+    theta = np.asarray(theta_p, dtype=np.float64)
+    if acc.ndim != 2 or acc.shape[0] != len(ACCELEROMETERS):
+        raise ValueError(f"acceleration must have shape (4, n), got {acc.shape}")
+    if theta.shape != acc.shape[-1:]:
+        raise ValueError(
+            f"theta_p must have shape ({acc.shape[-1]},), got {theta.shape}"
+        )
+    path = transfer_path_sos(resonance_frequency, resonance_damping, fs_in)
+    aa = anti_alias_sos(fs_in, fs)
+    filtered = signal.sosfilt(np.vstack([path, aa]), acc, axis=-1)
+    out = sample(filtered, fs_in, fs, n_samples, start=skip)
+    if unit == "g":
+        out = out / STANDARD_GRAVITY
+    elif unit != "m/s^2":
+        raise ValueError(f"unit must be 'm/s^2' or 'g', got {unit!r}")
+    out = add_noise(out, snr_db, rng)
+    tach = tach_signal(sample(theta[np.newaxis], fs_in, fs, n_samples, start=skip)[0])
+    return np.vstack([out, tach]).astype(np.float32)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SensorModel:
+    """Configuration of :func:`measure` for one run (SI units).
+
+    Parameters
+    ----------
+    fs : float
+        Output sampling rate [Hz].
+    resonance_frequency : float, default 3000.0
+        Transfer-path resonance [Hz].
+    resonance_damping : float, default 0.05
+        Its damping ratio [-].
+    snr_db : float, default inf
+        Accelerometer signal-to-noise ratio [dB].
+    unit : {"m/s^2", "g"}, default "m/s^2"
+        Unit of the stored accelerations.
+    settle_time : float, default 0.02
+        Extra simulated time before the record, dropped after filtering so
+        that filter start-up transients do not enter it [s].
+    """
+
+    fs: float
+    resonance_frequency: float = 3_000.0
+    resonance_damping: float = 0.05
+    snr_db: float = math.inf
+    unit: str = "m/s^2"
+    settle_time: float = 0.02
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.fs) and self.fs > 0):
+            raise ValueError(f"fs must be > 0, got {self.fs!r}")
+        if self.unit not in ("m/s^2", "g"):
+            raise ValueError(f"unit must be 'm/s^2' or 'g', got {self.unit!r}")
+        if not (0 < self.resonance_damping < 1):
+            raise ValueError(
+                f"resonance_damping must be in (0, 1), got {self.resonance_damping!r}"
+            )
+        if self.settle_time < 0:
+            raise ValueError(f"settle_time must be >= 0, got {self.settle_time!r}")
+
+    @property
+    def channels(self) -> tuple[Channel, ...]:
+        """The stored channels in order, with their units."""
+        return channels_for(self.unit)
+
+    @property
+    def settle_samples(self) -> int:
+        """Output samples of :attr:`settle_time`, rounded up [-]."""
+        return math.ceil(self.settle_time * self.fs - 1e-9)
+
+    def measure(
+        self,
+        acceleration: ArrayLike,
+        theta_p: ArrayLike,
+        *,
+        fs_in: float,
+        n_samples: int,
+        rng: np.random.Generator,
+    ) -> NDArray[np.float32]:
+        """Apply :func:`measure`, dropping the first :attr:`settle_samples` outputs.
+
+        ``acceleration`` and ``theta_p`` must cover ``settle_samples +
+        n_samples`` output samples.
+        """
+        skip = round(self.settle_samples * fs_in / self.fs)
+        return measure(
+            acceleration,
+            theta_p,
+            fs_in=fs_in,
+            fs=self.fs,
+            n_samples=n_samples,
+            resonance_frequency=self.resonance_frequency,
+            resonance_damping=self.resonance_damping,
+            snr_db=self.snr_db,
+            rng=rng,
+            unit=self.unit,
+            skip=skip,
+        )

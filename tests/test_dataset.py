@@ -1,0 +1,429 @@
+"""Dataset generator and store, driven by the ToySimulator test double.
+
+ToySimulator (synth.dataset) stands in for the physics here: a cheap synthetic
+signal through the real sensor model, deterministic from the run's label row.
+The tests with the real physics are in tests/test_dataset_physics.py.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+import zarr
+from numpy.testing import assert_array_equal
+from pandas.testing import assert_frame_equal
+
+from synth.dataset import ToySimulator, generate_dataset, resimulate
+from synth.plan import Plan, Progressions, SpallSize, Uniform
+from synth.store import open_dataset
+
+TOY = ToySimulator()
+
+
+def small_plan(**kw):
+    base = dict(
+        n_runs=10,
+        block_size=3,
+        duration=0.1,
+        fs=5000.0,
+        healthy_fraction=0.3,
+        parameters={
+            "speed_rpm": Uniform(low=600.0, high=3000.0),
+            "snr_db": Uniform(low=0.0, high=20.0),
+            "spall_width": Uniform(low=1e-3, high=4e-3),
+            "spall_depth_ratio": Uniform(low=0.2, high=1.0),
+        },
+    )
+    base.update(kw)
+    return Plan(**base)
+
+
+def cell_plan():
+    return Plan(
+        n_runs=48,
+        block_size=8,
+        duration=0.05,
+        fs=5000.0,
+        healthy_fraction=0.25,
+        speed_cells=(300.0, 900.0, 1500.0, 2400.0),
+        load_cells=(100.0, 300.0),
+        spall_levels=(
+            SpallSize(width=1e-3, length=4e-3, depth=0.2e-3),
+            SpallSize(width=2e-3, length=8e-3, depth=0.5e-3),
+            SpallSize(width=4e-3, length=16e-3, depth=2e-3),
+        ),
+        progressions=Progressions(
+            count=2,
+            steps=3,
+            start=SpallSize(width=1e-3, length=2e-3, depth=0.2e-3),
+            end=SpallSize(width=3e-3, length=12e-3, depth=1e-3),
+        ),
+    )
+
+
+def read_all(path):
+    arr = zarr.open_array(os.path.join(path, "signals.zarr"), path="signals", mode="r")
+    return arr[:], pd.read_parquet(os.path.join(path, "labels.parquet"))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """One uninterrupted, single-process dataset to compare the others with."""
+    out = tmp_path_factory.mktemp("ref") / "ds"
+    report = generate_dataset(out, small_plan(), seed=7, workers=1, simulator=TOY)
+    assert report.status == "complete"
+    return out, *read_all(out)
+
+
+# --------------------------------------------------------------------------- #
+# layout
+# --------------------------------------------------------------------------- #
+def test_layout_opens_with_plain_zarr_and_pandas(reference):
+    out, signals, labels = reference
+    arr = zarr.open_array(os.path.join(out, "signals.zarr"), path="signals", mode="r")
+    assert arr.metadata.zarr_format == 3
+    assert arr.shape == (10, 5, 500) and arr.dtype == np.float32
+    assert arr.chunks == (3, 5, 500)  # one chunk per block of runs
+    assert arr.metadata.dimension_names == ("run", "channel", "sample")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["format_version"] == 1 and manifest["status"] == "complete"
+    assert manifest["seed"] == 7 and manifest["gearspall_version"]
+    assert manifest["plan"] == small_plan().to_dict()
+    assert manifest["counts"]["runs"] == 10 and manifest["counts"]["ok"] == 10
+    assert manifest["counts"]["healthy"] + manifest["counts"]["spalled"] == 10
+    names = [c["name"] for c in manifest["channels"]]
+    assert names == ["acc_pinion_x", "acc_pinion_y", "acc_gear_x", "acc_gear_y", "tach"]
+    assert all(c["unit"] and c["orientation"] for c in manifest["channels"])
+    assert list(labels["run_id"]) == list(range(10))
+    assert (labels["status"] == "ok").all()
+    assert set(labels["channel_names"]) == {",".join(names)}
+    # SI units in the labels: metres, N m, Hz
+    sp = labels[labels["spalled"]]
+    assert sp["spall_width"].between(1e-3, 4e-3).all()
+    assert (sp["spall_depth"] <= sp["spall_width"] / 2 + 1e-15).all()
+    assert np.allclose(labels["mesh_frequency_hz"], labels["speed_rpm"] / 60 * 27)
+    assert np.allclose(labels["fault_frequency_hz"], labels["speed_rpm"] / 60)
+    assert set(labels["severity"]) <= {0, 1, 2, 3}
+    assert (labels.loc[~labels["spalled"], "severity"] == 0).all()
+    assert np.isfinite(signals).all()
+
+
+def test_open_dataset_is_a_lazy_view_with_the_labels(reference):
+    out, signals, labels = reference
+    ds = open_dataset(out)
+    assert len(ds) == 10 and ds.fs == 5000.0 and ds.status == "complete"
+    assert ds.channels[-1] == "tach" and ds.units[0] == "m/s^2"
+    assert_array_equal(ds.signal(4), signals[4])
+    assert_array_equal(ds.load([9, 0, 4]), signals[[9, 0, 4]])
+    assert_array_equal(ds.load([2], channels=["tach"]), signals[[2]][:, [4]])
+    _, batch = next(ds.batches(batch_size=4))
+    assert_array_equal(batch, signals[:4])
+    assert_array_equal(ds.to_dask()[5:7].compute(), signals[5:7])
+    assert_frame_equal(ds.labels.reset_index(drop=True), labels)
+
+
+def test_reading_a_run_reads_only_its_block(reference, tmp_path):
+    out, signals, _ = reference
+    copy = tmp_path / "copy"
+    import shutil
+
+    shutil.copytree(out, copy)
+    chunk_dir = copy / "signals.zarr" / "signals" / "c"
+    for block in ("1", "2", "3"):  # corrupt every chunk but block 0's
+        (chunk_dir / block / "0" / "0").write_bytes(b"not a zstd frame")
+    ds = open_dataset(copy)
+    assert len(ds.labels) == 10
+    assert_array_equal(ds.load([0, 2]), signals[[0, 2]])
+    with pytest.raises(Exception):  # noqa: B017 - the codec's own error
+        ds.signal(3)
+
+
+# --------------------------------------------------------------------------- #
+# determinism
+# --------------------------------------------------------------------------- #
+def test_worker_count_does_not_change_the_dataset(reference, tmp_path):
+    _, signals, labels = reference
+    out = tmp_path / "two"
+    generate_dataset(out, small_plan(), seed=7, workers=2, simulator=TOY)
+    s2, l2 = read_all(out)
+    assert_array_equal(s2, signals)
+    assert_frame_equal(l2, labels)
+    other = tmp_path / "seed8"
+    generate_dataset(other, small_plan(), seed=8, workers=1, simulator=TOY)
+    assert not np.array_equal(read_all(other)[0], signals)
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_gives_the_same_dataset(reference, tmp_path):
+    from distributed import LocalCluster
+
+    _, signals, labels = reference
+    out = tmp_path / "dask"
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        report = generate_dataset(
+            out,
+            small_plan(),
+            seed=7,
+            simulator=TOY,
+            scheduler=cluster.scheduler_address,
+        )
+    assert report.status == "complete" and report.blocks_written == 4
+    s2, l2 = read_all(out)
+    assert_array_equal(s2, signals)
+    assert_frame_equal(l2, labels)
+
+
+_KILLABLE = textwrap.dedent("""
+    import sys
+    from synth.dataset import ToySimulator, generate_dataset
+    from synth.plan import Plan, Uniform
+    plan = Plan(n_runs=10, block_size=3, duration=0.1, fs=5000.0, healthy_fraction=0.3,
+                parameters={"speed_rpm": Uniform(low=600.0, high=3000.0),
+                            "snr_db": Uniform(low=0.0, high=20.0),
+                            "spall_width": Uniform(low=1e-3, high=4e-3),
+                            "spall_depth_ratio": Uniform(low=0.2, high=1.0)})
+    generate_dataset(sys.argv[1], plan, seed=7, workers=2,
+                     simulator=ToySimulator(delay=0.4))
+""")
+
+
+@pytest.mark.slow
+def test_sigkill_mid_run_then_resume_gives_the_uninterrupted_dataset(
+    reference, tmp_path
+):
+    assert _KILLABLE.count("n_runs=10, block_size=3") == 1  # same plan as small_plan()
+    _, signals, labels = reference
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _KILLABLE, str(out)], start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            blocks = out / "blocks"
+            if blocks.exists() and len(list(blocks.glob("*.json"))) >= 1:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("the generator wrote no block within 60 s")
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and its workers
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    ds = open_dataset(out)
+    assert ds.status == "partial"
+    done = (ds.labels["status"] == "ok").sum()
+    assert 0 < done < 10
+    assert (ds.labels["status"] == "pending").sum() == 10 - done
+    # resume twice: the second has nothing left to do
+    report = generate_dataset(out, resume=True, workers=2, simulator=TOY)
+    assert report.status == "complete" and 0 < report.blocks_written < 4
+    again = generate_dataset(out, resume=True, workers=1, simulator=TOY)
+    assert again.blocks_written == 0
+    s2, l2 = read_all(out)
+    assert_array_equal(s2, signals)
+    assert_frame_equal(l2, labels)
+
+
+# --------------------------------------------------------------------------- #
+# failures and refusals
+# --------------------------------------------------------------------------- #
+def test_failed_runs_are_recorded_with_reason_and_nan(reference, tmp_path):
+    _, signals, _ = reference
+    out = tmp_path / "fail"
+    report = generate_dataset(
+        out,
+        small_plan(),
+        seed=7,
+        workers=1,
+        simulator=ToySimulator(fail_runs=frozenset({1, 6})),
+    )
+    assert report.status == "complete" and report.n_failed == 2 and report.n_ok == 8
+    assert [r for r, _ in report.failures] == [1, 6]
+    assert "injected failure of run 1" in report.failures[0][1]
+    s2, l2 = read_all(out)
+    assert np.isnan(s2[[1, 6]]).all()
+    keep = [0, 2, 3, 4, 5, 7, 8, 9]
+    assert_array_equal(s2[keep], signals[keep])
+    assert list(l2.loc[l2["status"] == "failed", "run_id"]) == [1, 6]
+    assert l2.loc[1, "failure_reason"].startswith("toy simulator")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["counts"]["failed"] == 2
+    assert [f["run_id"] for f in manifest["failures"]] == [1, 6]
+    # failed runs never enter a split
+    split = open_dataset(out).split("run", seed=0)
+    assert not {1, 6} & set(np.concatenate([split.train, split.validation, split.test]))
+
+
+def test_existing_dataset_is_never_overwritten_without_a_flag(reference, tmp_path):
+    out = reference[0]
+    before = (out / "labels.parquet").read_bytes()
+    with pytest.raises(ValueError, match=r"--resume .* or --overwrite"):
+        generate_dataset(out, small_plan(), seed=7, simulator=TOY)
+    with pytest.raises(ValueError, match="seed differs"):
+        generate_dataset(out, small_plan(), seed=8, resume=True, simulator=TOY)
+    with pytest.raises(ValueError, match="plan differs"):
+        generate_dataset(out, small_plan(n_runs=11), seed=7, resume=True, simulator=TOY)
+    assert (out / "labels.parquet").read_bytes() == before
+    stranger = tmp_path / "stranger"
+    stranger.mkdir()
+    (stranger / "thesis.tex").write_text("precious")
+    for flags in ({}, {"overwrite": True}, {"resume": True}):
+        with pytest.raises(ValueError, match="not a gearspall dataset"):
+            generate_dataset(stranger, small_plan(), simulator=TOY, **flags)
+    assert (stranger / "thesis.tex").read_text() == "precious"
+
+
+def test_resume_after_a_kill_during_layout(reference, tmp_path):
+    import shutil
+
+    out = tmp_path / "half"
+    generate_dataset(out, small_plan(), seed=7, workers=1, simulator=TOY)
+    for name in ("signals.zarr", "blocks"):  # as if killed right after the manifest
+        shutil.rmtree(out / name)
+    (out / "labels.parquet").unlink()
+    report = generate_dataset(out, resume=True, workers=1, simulator=TOY)
+    assert report.status == "complete" and report.blocks_written == 4
+    assert_array_equal(read_all(out)[0], reference[1])
+    assert_frame_equal(read_all(out)[1], reference[2])
+
+
+def test_overwrite_replaces_a_dataset(reference, tmp_path):
+    out = tmp_path / "ow"
+    generate_dataset(out, small_plan(n_runs=4), seed=1, workers=1, simulator=TOY)
+    generate_dataset(
+        out, small_plan(), seed=7, workers=1, overwrite=True, simulator=TOY
+    )
+    assert_array_equal(read_all(out)[0], reference[1])
+    assert sorted(p.name for p in (out / "blocks").iterdir()) == [
+        f"{b:06d}.json" for b in range(4)
+    ]
+
+
+def test_bad_plan_fails_before_anything_is_written(tmp_path):
+    out = tmp_path / "never"
+    with pytest.raises(ValueError, match="empty range"):
+        generate_dataset(
+            out,
+            Plan(parameters={"speed_rpm": Uniform(low=9.0, high=1.0)}),
+            simulator=TOY,
+        )
+    with pytest.raises(ValueError, match="seed must be"):
+        generate_dataset(out, small_plan(), seed=-1, simulator=TOY)
+    assert not out.exists()
+
+
+def test_fsspec_url_store(tmp_path):
+    url = "memory://gearspall-test/ds"
+    generate_dataset(url, small_plan(n_runs=4), seed=7, workers=1, simulator=TOY)
+    ds = open_dataset(url)
+    assert ds.status == "complete"
+    local = tmp_path / "local"
+    generate_dataset(local, small_plan(n_runs=4), seed=7, workers=1, simulator=TOY)
+    assert_array_equal(ds.load(range(4)), read_all(local)[0])
+
+
+# --------------------------------------------------------------------------- #
+# labels are true
+# --------------------------------------------------------------------------- #
+def test_resimulating_a_label_row_gives_the_stored_signal(reference):
+    _, signals, labels = reference
+    for run_id in (0, 5, 9):
+        again = resimulate(labels.loc[run_id], TOY)
+        assert_array_equal(again, signals[run_id])
+
+
+# --------------------------------------------------------------------------- #
+# splits
+# --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def cells(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cells") / "ds"
+    generate_dataset(
+        out,
+        cell_plan(),
+        seed=3,
+        workers=1,
+        simulator=ToySimulator(fail_runs=frozenset({5})),
+    )
+    return open_dataset(out)
+
+
+def _check_disjoint_and_ok(ds, split):
+    parts = [set(split.train), set(split.validation), set(split.test)]
+    assert not (parts[0] & parts[1] or parts[0] & parts[2] or parts[1] & parts[2])
+    ok = set(ds.labels.index[ds.labels["status"] == "ok"])
+    assert set().union(*parts) <= ok
+
+
+def test_random_split_by_run_keeps_progressions_together(cells):
+    split = cells.split("run", test=0.25, validation=0.2, seed=1)
+    _check_disjoint_and_ok(cells, split)
+    assert len(split.train) + len(split.validation) + len(split.test) == len(cells) - 1
+    assert abs(len(split.test) - 0.25 * (len(cells) - 1)) <= 4
+    lab = cells.labels
+    for k in range(2):
+        ids = set(lab.index[lab["progression"] == k])
+        homes = [
+            name
+            for name, part in (
+                ("train", split.train),
+                ("val", split.validation),
+                ("test", split.test),
+            )
+            if ids & set(part)
+        ]
+        assert len(homes) == 1
+    assert not np.array_equal(split.test, cells.split("run", seed=2).test)
+
+
+def test_split_by_speed_holds_out_whole_speed_cells(cells):
+    split = cells.split("speed", validation=0.2, seed=0)
+    _check_disjoint_and_ok(cells, split)
+    # default: the highest speed (extrapolation) and an interior one (interpolation)
+    assert split.held_out == (900.0, 2400.0)
+    lab = cells.labels
+    test_speeds = set(lab.loc[split.test, "speed_rpm"])
+    train_speeds = set(
+        lab.loc[np.concatenate([split.train, split.validation]), "speed_rpm"]
+    )
+    assert test_speeds == {900.0, 2400.0}
+    assert train_speeds == {300.0, 1500.0}
+    chosen = cells.split("speed", held_out=[300.0])
+    assert set(lab.loc[chosen.test, "speed_rpm"]) == {300.0}
+    with pytest.raises(ValueError, match="is not a speed cell"):
+        cells.split("speed", held_out=[1000.0])
+
+
+def test_split_by_spall_size_holds_out_whole_levels(cells):
+    split = cells.split("spall_size", test=0.25, seed=0)
+    _check_disjoint_and_ok(cells, split)
+    assert split.held_out == (1, 2)  # largest volume and the middle one
+    lab = cells.labels
+    train = lab.loc[np.concatenate([split.train, split.validation])]
+    test = lab.loc[split.test]
+    assert set(train.loc[train["spalled"], "spall_level"]) == {0}
+    assert set(test.loc[test["spalled"], "spall_level"]) == {1, 2}
+    assert (~test["spalled"]).any() and (
+        ~train["spalled"]
+    ).any()  # healthy on both sides
+    assert (lab.loc[np.concatenate([split.train, split.test]), "progression"] < 0).all()
+
+
+def test_split_needs_cells_or_levels(reference):
+    ds = open_dataset(reference[0])
+    with pytest.raises(ValueError, match="no speed cells"):
+        ds.split("speed")
+    with pytest.raises(ValueError, match="no spall levels"):
+        ds.split("spall_size")
+    with pytest.raises(ValueError, match="by must be"):
+        ds.split("load")

@@ -1,0 +1,103 @@
+"""The dataset generator with the real physics (synth.dynamics.simulate + sensor)."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+
+from synth.dataset import PhysicsSimulator, generate_dataset, resimulate
+from synth.plan import Choice, Fixed, Plan, Uniform, draw_runs
+from synth.store import open_dataset
+
+
+def physics_plan(**kw):
+    base = dict(
+        n_runs=4,
+        block_size=2,
+        duration=0.25,
+        fs=10_000.0,
+        healthy_fraction=0.5,
+        design="lhs",
+        parameters={
+            "speed_rpm": Uniform(low=600.0, high=2400.0),
+            "load_torque": Uniform(low=100.0, high=300.0),
+            "speed_profile": Choice(values=("constant", "ramp_up", "fluctuation")),
+            "speed_variation": Fixed(value=0.05),
+            "spall_width": Uniform(low=2e-3, high=4e-3),
+            "spall_depth_ratio": Uniform(low=0.5, high=1.0),
+            "eccentricity_pinion": Uniform(low=5e-6, high=15e-6),
+            "pitch_error": Fixed(value=4e-6),
+            "snr_db": Uniform(low=5.0, high=20.0),
+            "resonance_frequency": Uniform(low=2500.0, high=4000.0),
+        },
+    )
+    base.update(kw)
+    return Plan(**base)
+
+
+@pytest.fixture(scope="module")
+def physics_ds(tmp_path_factory):
+    out = tmp_path_factory.mktemp("phys") / "ds"
+    report = generate_dataset(out, physics_plan(), seed=11, workers=2)
+    assert report.status == "complete" and report.n_failed == 0
+    return open_dataset(out)
+
+
+def test_labels_are_true_resimulating_a_row_gives_the_stored_signal(physics_ds):
+    lab = physics_ds.labels
+    assert set(lab["spalled"]) == {True, False}
+    for run_id in lab.index:
+        again = resimulate(lab.loc[run_id])  # the default simulator: the physics
+        assert_array_equal(again, physics_ds.signal(run_id))
+
+
+def test_stored_physics_signals_show_mesh_line_and_tach(physics_ds):
+    fs = physics_ds.fs
+    for run_id, row in physics_ds.labels.iterrows():
+        x = physics_ds.signal(run_id)
+        assert np.isfinite(x).all()
+        if row["speed_profile"] == "constant":
+            ay = x[1] - x[1].mean()  # the paper's horizontal channel, y_p
+            spec = np.abs(np.fft.rfft(ay * np.hanning(ay.size)))
+            f = np.fft.rfftfreq(ay.size, 1 / fs)
+            k = np.argmin(abs(f - row["mesh_frequency_hz"]))
+            assert spec[k - 2 : k + 3].max() > 10 * np.median(spec)
+        tach = x[4]
+        rises = np.count_nonzero((tach[:-1] < 2.5) & (tach[1:] >= 2.5))
+        revolutions = row["shaft_frequency_hz"] * row["duration"]
+        assert abs(rises - revolutions) <= 1 + row["speed_variation"] * revolutions
+
+
+def test_a_diverging_integration_is_recorded_as_a_failed_run(tmp_path):
+    # support 1000 x softer than the default: |x| exceeds the divergence limit
+    plan = physics_plan(
+        n_runs=2,
+        duration=0.05,
+        healthy_fraction=0.0,
+        parameters={"support_stiffness_factor": Choice(values=(1.0, 1e-3))},
+    )
+    runs = draw_runs(plan, seed=0)
+    bad = [r.run_id for r in runs if r.support_stiffness_factor < 0.01]
+    assert len(bad) == 1  # a Latin hypercube takes each choice once
+    report = generate_dataset(tmp_path / "div", plan, seed=0, workers=1)
+    assert report.status == "complete" and report.n_ok == 1
+    assert [r for r, _ in report.failures] == bad
+    assert "integration diverged" in report.failures[0][1]
+    ds = open_dataset(tmp_path / "div")
+    assert np.isnan(ds.load(bad)).all()
+    assert np.isfinite(ds.load([1 - bad[0]])).all()
+
+
+def test_physics_simulator_declares_its_channels():
+    names = [c.name for c in PhysicsSimulator().channels("g")]
+    units = [c.unit for c in PhysicsSimulator().channels("g")]
+    assert names[1] == "acc_pinion_y" and units == ["g"] * 4 + ["V"]
+    spec = draw_runs(
+        physics_plan(n_runs=1, duration=0.05, healthy_fraction=0.0, sensor_unit="g"),
+        seed=0,
+    )[0]
+    out = PhysicsSimulator()(spec, rng=np.random.default_rng(spec.seed))
+    assert out.units == tuple(units) and out.signals.dtype == np.float32
+    assert out.signals.shape == (5, 500)
+    assert math.isfinite(float(out.signals.std()))

@@ -1,0 +1,423 @@
+"""Sampling plans: TOML and Python forms, validation before any work, designs, seeds."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from synth.params import GearPair, Spall
+from synth.plan import (
+    PARAMETERS,
+    Choice,
+    Fixed,
+    LogUniform,
+    Plan,
+    Progressions,
+    RunSpec,
+    SpallSize,
+    Uniform,
+    active_flank,
+    draw_runs,
+    severity_class,
+)
+
+MM = 1e-3
+
+
+def _toml(tmp_path, text):
+    path = tmp_path / "plan.toml"
+    path.write_text(text)
+    return path
+
+
+# --------------------------------------------------------------------------- #
+# the bundled default
+# --------------------------------------------------------------------------- #
+def test_default_plan_covers_the_paper_pair_healthy_and_spalled():
+    plan = Plan.default()
+    assert plan.pair == "paper"
+    speed = plan.parameters["speed_rpm"]
+    assert isinstance(speed, Uniform)
+    assert (speed.low, speed.high) == (300.0, 3000.0)
+    assert 0 < plan.healthy_fraction < 1
+    snr = plan.parameters["snr_db"]
+    assert math.isfinite(snr.high)  # realistic noise: never noise-free
+    runs = draw_runs(plan)
+    assert len(runs) == plan.n_records
+    assert {r.spalled for r in runs} == {True, False}
+    # healthy-gear variability and speed profiles are drawn
+    assert min(r.eccentricity_pinion for r in runs) > 0
+    assert min(r.pitch_error for r in runs) > 0
+    assert {r.speed_profile for r in runs} == {
+        "constant",
+        "ramp_up",
+        "ramp_down",
+        "fluctuation",
+    }
+
+
+def test_toml_and_python_forms_are_the_same_plan(tmp_path):
+    path = _toml(
+        tmp_path,
+        """
+n_runs = 12
+duration_s = 0.5
+fs_hz = 20000
+design = "sobol"
+[operating]
+speed_rpm = { log_uniform = [300, 3000] }
+speed_profile = { choice = ["constant", "ramp_up"], weights = [3, 1] }
+[spall]
+width_mm = { uniform = [1, 3] }
+depth_mm = 0.4
+angle_deg = 18
+[sensor]
+snr_db = { uniform = [0, 10] }
+unit = "g"
+""",
+    )
+    from_file = Plan.from_toml(path)
+    in_python = Plan(
+        n_runs=12,
+        duration=0.5,
+        fs=20_000.0,
+        design="sobol",
+        sensor_unit="g",
+        parameters={
+            "speed_rpm": LogUniform(low=300.0, high=3000.0),
+            "speed_profile": Choice(values=("constant", "ramp_up"), weights=(3.0, 1.0)),
+            "spall_width": Uniform(low=1 * MM, high=3 * MM),
+            "spall_depth": Fixed(value=0.4 * MM),
+            "spall_angle": Fixed(value=math.radians(18)),
+            "snr_db": Uniform(low=0.0, high=10.0),
+        },
+    )
+    assert from_file.to_dict() == in_python.to_dict()
+    assert_allclose(
+        from_file.parameters["spall_angle"].value, math.radians(18), rtol=1e-15
+    )
+    # and the TOML form round-trips
+    assert Plan.from_dict(from_file.to_dict()).to_dict() == from_file.to_dict()
+    assert draw_runs(from_file, 3) == draw_runs(in_python, 3)
+
+
+# --------------------------------------------------------------------------- #
+# bad plans: one line, before any work
+# --------------------------------------------------------------------------- #
+BAD_PLANS = {
+    "unknown top key": ("n_run = 4", "unknown key 'n_run'"),
+    "unknown parameter": (
+        "[operating]\nsped_rpm = 600",
+        "unknown key 'operating.sped_rpm'",
+    ),
+    "unknown section": ("[opperating]\nspeed_rpm = 600", "unknown key 'opperating'"),
+    "empty range": (
+        "[operating]\nspeed_rpm = { uniform = [3000, 300] }",
+        "empty range",
+    ),
+    "zero-width range": (
+        "[operating]\nspeed_rpm = { uniform = [600, 600] }",
+        "empty range",
+    ),
+    "snr as text": ('[sensor]\nsnr_db = "10"', "sensor.snr_db must be a number"),
+    "choice of text": (
+        '[sensor]\nsnr_db = { choice = [10, "20"] }',
+        "must hold numbers",
+    ),
+    "depth above half the width": (
+        "[spall]\nwidth_mm = { uniform = [1, 4] }\ndepth_mm = { uniform = [0.1, 0.8] }",
+        "exceeds half of the narrowest",
+    ),
+    "off the active flank (tip)": (
+        "[spall]\nx_start_mm = 72\nwidth_mm = 4",
+        "cannot fit the active flank",
+    ),
+    "off the active flank (root)": (
+        "[spall]\nx_start_mm = { uniform = [60, 66] }",
+        "cannot fit the active flank",
+    ),
+    "longer than the face": ("[spall]\nlength_mm = 24", "exceeds the face width"),
+    "level too deep": (
+        "[[spall_levels]]\nwidth_mm = 2\nlength_mm = 8\ndepth_mm = 1.5",
+        "depth exceeds half the width",
+    ),
+    "no such tooth": ("[spall]\ntooth = 27", "does not exist"),
+    "log-uniform through zero": (
+        "[mesh]\nbacklash_um = { log_uniform = [0, 50] }",
+        "log_uniform needs low > 0",
+    ),
+    "below the admissible range": ("[surface]\nfractal_dimension = 2.5", "above its"),
+    "unknown distribution": (
+        "[operating]\nspeed_rpm = { normal = [600, 10] }",
+        "unknown key 'operating.speed_rpm.normal'",
+    ),
+    "bare list": ("[operating]\nspeed_rpm = [300, 600]", "choice"),
+    "bad design": ('design = "grid"', "design must be one of"),
+    "fractional sample count": (
+        "duration_s = 0.00015\nfs_hz = 10000",
+        "not a whole number of samples",
+    ),
+    "cells and a distribution": (
+        "[operating]\nspeed_rpm = 600\n[cells]\nspeed_rpm = [300]",
+        "not both",
+    ),
+    "bad severity bins": ("[severity]\nbins_mm3 = [9, 4]", "must increase"),
+    "bad speed profile": ('[operating]\nspeed_profile = "jerky"', "must be one of"),
+    "toml syntax": ("n_runs = = 3", "plan:"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_PLANS, ids=list(BAD_PLANS))
+def test_bad_plan_is_a_one_line_value_error(tmp_path, case):
+    text, match = BAD_PLANS[case]
+    with pytest.raises(ValueError, match=match) as info:
+        Plan.from_toml(_toml(tmp_path, text))
+    assert "\n" not in str(info.value)
+    assert str(info.value).startswith("plan: ")
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"parameters": {"spall_widht": Fixed(value=1e-3)}}, "unknown parameter"),
+        ({"parameters": {"speed_rpm": Uniform(low=3000.0, high=300.0)}}, "empty range"),
+        ({"parameters": {"snr_db": Fixed(value="10")}}, "got the text '10'"),
+        ({"parameters": {"spall_depth": Fixed(value=3e-3)}}, "exceeds half"),
+        (
+            {
+                "spall_levels": (SpallSize(width=4e-3, length=8e-3, depth=1e-3),),
+                "parameters": {"spall_x_start": Fixed(value=71e-3)},
+            },
+            "cannot fit",
+        ),
+        ({"n_runs": -1}, "n_runs must be an integer >= 0"),
+        ({"healthy_fraction": 1.5}, "healthy_fraction"),
+        ({"seed": -3}, "seed must be"),
+    ],
+)
+def test_bad_python_plan_is_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Plan(**kwargs)
+
+
+def test_all_healthy_plan_ignores_spall_ranges():
+    # no spall is drawn, so a spall range that could not fit is not an error
+    plan = Plan(healthy_fraction=1.0, parameters={"spall_depth": Fixed(value=3e-3)})
+    assert not any(r.spalled for r in draw_runs(plan))
+
+
+# --------------------------------------------------------------------------- #
+# geometry of the flank and severity
+# --------------------------------------------------------------------------- #
+def test_active_flank_matches_the_involute_in_polar_form():
+    pair = GearPair.paper()
+    p = pair.pinion
+    for s, x in zip(
+        (pair.contact_start, pair.contact_end), active_flank(pair), strict=True
+    ):
+        r = math.hypot(p.base_radius, s)
+        alpha_k = math.acos(p.base_radius / r)
+        polar = p.half_base_angle - (math.tan(alpha_k) - alpha_k)  # half tooth angle
+        assert_allclose(x, r * math.cos(polar), rtol=1e-12)
+    # physics.md §3.3: the active pinion flank spans r = 64.10 .. 74.10 mm
+    assert_allclose(
+        math.hypot(p.base_radius, pair.contact_start), 64.10e-3, atol=0.01e-3
+    )
+    # Table 1's spall lies on it
+    lo, hi = active_flank(pair)
+    assert lo < Spall.paper().x_start < Spall.paper().x_end < hi
+
+
+def test_severity_classes_use_the_documented_volume_bins():
+    bins = (4e-9, 9e-9)
+    assert severity_class(math.nan, bins) == 0
+    assert severity_class(3.9e-9, bins) == 1
+    assert severity_class(4e-9, bins) == 2  # edges belong to the upper class
+    assert severity_class(8.9e-9, bins) == 2
+    assert severity_class(Spall.paper().removed_volume, bins) == 3
+    # Table 1's spall: an ellipsoid cap of 67.0 mm^3 (r = 2 mm, c = 8 mm, h = 2 mm)
+    assert_allclose(
+        Spall.paper().removed_volume, math.pi * 4 * 4 * 4 / 3 * 1e-9, rtol=1e-12
+    )
+
+
+# --------------------------------------------------------------------------- #
+# designs and seeds
+# --------------------------------------------------------------------------- #
+def _varied_plan(design, n=40, **kw):
+    return Plan(
+        n_runs=n,
+        design=design,
+        healthy_fraction=0.25,
+        **kw,
+        parameters={
+            "speed_rpm": Uniform(low=300.0, high=3000.0),
+            "load_torque": LogUniform(low=50.0, high=400.0),
+            "spall_width": Uniform(low=1e-3, high=4e-3),
+            "spall_depth_ratio": Uniform(low=0.2, high=1.0),
+            "spall_x_start": Uniform(low=65e-3, high=69e-3),
+            "spall_angle": Uniform(low=math.radians(10), high=math.radians(25)),
+            "snr_db": Uniform(low=0.0, high=20.0),
+        },
+    )
+
+
+def test_latin_hypercube_stratifies_every_parameter():
+    runs = draw_runs(_varied_plan("lhs", n=40), seed=5)
+    speed = np.array([r.speed_rpm for r in runs])
+    strata = np.floor((speed - 300) / 2700 * 40).astype(int)
+    assert sorted(strata) == list(range(40))  # one run per stratum
+    assert sum(not r.spalled for r in runs) == 10  # 25 % of 40, exactly
+
+
+@pytest.mark.parametrize("design", ["random", "lhs", "sobol"])
+def test_every_drawn_spall_fits_and_values_lie_in_their_ranges(design):
+    plan = _varied_plan(design, n=64)
+    runs = draw_runs(plan, seed=11)
+    lo, hi = active_flank(plan.gear_pair())
+    for r in runs:
+        assert 300 <= r.speed_rpm < 3000 and 50 <= r.load_torque < 400
+        if r.spalled:
+            s = r.spall()
+            assert s.depth <= s.width / 2 * (1 + 1e-12)
+            assert lo <= s.x_start and s.x_end <= hi
+            assert 1e-3 <= s.width < 4e-3
+        else:
+            assert (
+                r.spall() is None and math.isnan(r.spall_width) and r.spall_tooth == -1
+            )
+
+
+def test_seeds_come_from_seedsequence_spawned_by_run_index():
+    runs = draw_runs(_varied_plan("random", n=6), seed=42)
+    children = np.random.SeedSequence(42).spawn(6)
+    for r, child in zip(runs, children, strict=True):
+        words = child.generate_state(3, np.uint64)
+        assert r.seed == int(words[0] >> np.uint64(1))
+        assert r.pair_seed == int(words[1] >> np.uint64(1))
+    assert len({r.seed for r in runs}) == 6
+
+
+def test_random_design_is_a_prefix_of_a_larger_dataset():
+    small = draw_runs(_varied_plan("random", n=5), seed=3)
+    large = draw_runs(_varied_plan("random", n=20), seed=3)
+    assert small == large[:5]
+    assert draw_runs(_varied_plan("random", n=5), seed=4) != small
+
+
+def test_same_plan_and_seed_draw_the_same_runs():
+    plan = _varied_plan("lhs")
+    assert draw_runs(plan, seed=9) == draw_runs(plan, seed=9)
+    assert draw_runs(plan, seed=9) != draw_runs(plan, seed=10)
+    assert draw_runs(dataclasses.replace(plan, seed=9)) == draw_runs(plan, seed=9)
+
+
+def test_runspec_label_row_round_trips():
+    run = draw_runs(_varied_plan("lhs", n=4), seed=1)[0]
+    row = dataclasses.asdict(run)
+    assert RunSpec.from_row(row) == run
+    # every drawn parameter but the depth ratio (it becomes spall_depth) is a label
+    fields = {f.name for f in dataclasses.fields(RunSpec)}
+    assert set(PARAMETERS) - fields == {"spall_depth_ratio"}
+
+
+def test_constant_speed_runs_record_no_speed_variation():
+    plan = Plan(
+        parameters={
+            "speed_profile": Choice(values=("constant", "ramp_up")),
+            "speed_variation": Uniform(low=0.05, high=0.1),
+        }
+    )
+    for r in draw_runs(plan, seed=0):
+        assert (r.speed_variation == 0) == (r.speed_profile == "constant")
+
+
+# --------------------------------------------------------------------------- #
+# cells, levels, progressions
+# --------------------------------------------------------------------------- #
+def test_speed_load_grid_cells_are_balanced_under_lhs():
+    plan = Plan(
+        n_runs=36,
+        speed_cells=(300.0, 900.0, 1800.0),
+        load_cells=(100.0, 300.0),
+        healthy_fraction=0.0,
+    )
+    runs = draw_runs(plan, seed=2)
+    cells = [(r.speed_cell, r.load_cell) for r in runs]
+    assert {c: cells.count(c) for c in set(cells)} == {
+        (s, w): 6 for s in range(3) for w in range(2)
+    }
+    for r in runs:
+        assert r.speed_rpm == plan.speed_cells[r.speed_cell]
+        assert r.load_torque == plan.load_cells[r.load_cell]
+
+
+def test_spall_levels_replace_drawn_sizes(tmp_path):
+    plan = Plan.from_toml(
+        _toml(
+            tmp_path,
+            """
+n_runs = 30
+healthy_fraction = 0.2
+[[spall_levels]]
+width_mm = 1
+length_mm = 4
+depth_mm = 0.2
+[[spall_levels]]
+width_mm = 2
+length_mm = 8
+depth_mm = 0.5
+[[spall_levels]]
+width_mm = 4
+length_mm = 16
+depth_mm = 2
+""",
+        )
+    )
+    runs = draw_runs(plan, seed=0)
+    for r in runs:
+        if r.spalled:
+            lv = plan.spall_levels[r.spall_level]
+            assert (r.spall_width, r.spall_length, r.spall_depth) == (
+                lv.width,
+                lv.length,
+                lv.depth,
+            )
+        else:
+            assert r.spall_level == -1
+    assert {r.spall_level for r in runs if r.spalled} == {0, 1, 2}
+
+
+def test_progressions_grow_one_pair_in_steps():
+    prog = Progressions(
+        count=2,
+        steps=4,
+        start=SpallSize(width=1e-3, length=2e-3, depth=0.2e-3),
+        end=SpallSize(width=4e-3, length=16e-3, depth=2e-3),
+    )
+    plan = dataclasses.replace(_varied_plan("lhs", n=5), progressions=prog)
+    runs = draw_runs(plan, seed=0)
+    assert len(runs) == 5 + 2 * 5
+    assert [r.run_id for r in runs] == list(range(15))
+    for k in range(2):
+        recs = [r for r in runs if r.progression == k]
+        assert [r.progression_step for r in recs] == list(range(5))
+        assert not recs[0].spalled and all(r.spalled for r in recs[1:])
+        vols = [r.spall().removed_volume for r in recs[1:]]
+        assert np.all(np.diff(vols) > 0)
+        assert_allclose(recs[-1].spall_width, 4e-3)
+        # one gear pair, one operating condition; fresh noise per record
+        for name in ("pair_seed", "speed_rpm", "load_torque", "snr_db", "backlash"):
+            assert len({getattr(r, name) for r in recs}) == 1, name
+        assert len({r.spall_x_start for r in recs[1:]}) == 1
+        assert len({r.seed for r in recs}) == 5
+    assert runs[5].pair_seed != runs[10].pair_seed
+
+
+def test_plans_pickle_for_worker_processes():
+    import pickle
+
+    plan = Plan.default()
+    assert pickle.loads(pickle.dumps(plan)) == plan
