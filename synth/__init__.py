@@ -10,7 +10,28 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from synth.dataset import generate_dataset
+from synth.dynamics import IntegrationError, Response, simulate
+from synth.excitation import Backlash, Friction, ManufacturingErrors, TransmissionError
 from synth.params import GearPair, Spall
+from synth.plan import Plan
 from synth.stiffness import MeshStiffness, mesh_stiffness
+from synth.store import open_dataset
 
-__all__ = ["GearPair", "MeshStiffness", "Spall", "__version__", "mesh_stiffness"]
+__all__ = [
+    "Backlash",
+    "Friction",
+    "GearPair",
+    "IntegrationError",
+    "ManufacturingErrors",
+    "MeshStiffness",
+    "Plan",
+    "Response",
+    "Spall",
+    "TransmissionError",
+    "__version__",
+    "generate_dataset",
+    "mesh_stiffness",
+    "open_dataset",
+    "simulate",
+]
