@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import sys
+import warnings
 from collections.abc import Sequence
 from types import ModuleType
 
@@ -93,6 +94,16 @@ def build_parser(
     return parser, loaded
 
 
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    line: str | None = None,
+) -> str:
+    return f"gearspall: warning: {message}\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``gearspall`` with ``argv`` (default ``sys.argv[1:]``); return the status."""
     parser, modules = build_parser()
@@ -100,6 +111,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
+    previous = warnings.formatwarning
+    warnings.formatwarning = _one_line_warning  # user-facing: no source lines
     try:
         return int(modules[args.command].run(args) or 0)
     except (UserError, ValueError, OSError) as exc:
@@ -111,6 +124,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"gearspall {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.formatwarning = previous
 
 
 if __name__ == "__main__":

@@ -168,7 +168,7 @@ def tooth_profile(
     """
     gam = np.linspace(math.pi / 2, g.pressure_angle, n_fillet)
     xt, yt = trochoid_point(g, gam)
-    a_lo = g.form_roll_length / g.base_radius - g.half_base_angle
+    a_lo = g.form_load_angle
     a_hi = tip_load_angle(g)
     xi, yi = involute_point(g, np.linspace(a_lo, a_hi, n_involute))
     return ToothProfile(
@@ -186,7 +186,7 @@ def tip_load_angle(g: GearGeometry) -> float:
 
 @lru_cache(maxsize=64)
 def _involute_grid(g: GearGeometry) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    a_lo = g.form_roll_length / g.base_radius - g.half_base_angle
+    a_lo = g.form_load_angle
     grid = np.linspace(a_lo, tip_load_angle(g), 513)
     return involute_point(g, grid)[0], grid
 

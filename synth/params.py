@@ -17,6 +17,7 @@ References
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -52,15 +53,35 @@ def _inverse_involute(value: float) -> float:
     return a
 
 
+def _is_real(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _is_integer(value: object) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def _coerce(obj: object, ints: tuple[str, ...], reals: tuple[str, ...]) -> None:
+    """Store NumPy scalars (e.g. read from pandas) as plain int/float fields."""
+    for name in ints:
+        value = getattr(obj, name)
+        if _is_integer(value):
+            object.__setattr__(obj, name, int(value))
+    for name in reals:
+        value = getattr(obj, name)
+        if _is_real(value):
+            object.__setattr__(obj, name, float(value))
+
+
 def _require_positive(**values: float) -> None:
     for name, value in values.items():
-        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        if not (_is_real(value) and math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 def _require_finite(**values: float) -> None:
     for name, value in values.items():
-        if not (isinstance(value, int | float) and math.isfinite(value)):
+        if not (_is_real(value) and math.isfinite(value)):
             raise ValueError(f"{name} must be a finite number, got {value!r}")
 
 
@@ -181,6 +202,24 @@ class GearGeometry:
         return self.pitch_radius * math.sin(a0) - depth / math.sin(a0)
 
     @property
+    def form_load_angle(self) -> float:
+        """Load angle of the lowest involute point (fillet junction B) [rad]."""
+        return self.form_roll_length / self.base_radius - self.half_base_angle
+
+    @property
+    def tip_half_thickness(self) -> float:
+        r"""Half-thickness of the tooth at the tip circle [m] (Eq. 1 at the tip).
+
+        With :math:`\cos\alpha_a = r_b/r_a` and
+        :math:`\alpha_1 = \tan\alpha_a - \theta_b`:
+        :math:`y = r_b(\tan\alpha_a\cos\alpha_1 - \sin\alpha_1)`; <= 0 means
+        a pointed tooth.
+        """
+        t = math.sqrt(self.tip_radius**2 - self.base_radius**2) / self.base_radius
+        a1 = t - self.half_base_angle
+        return self.base_radius * (t * math.cos(a1) - math.sin(a1))
+
+    @property
     def form_radius(self) -> float:
         """Radius of the fillet/involute junction (form circle) [m]."""
         return math.hypot(self.base_radius, self.form_roll_length)
@@ -286,9 +325,23 @@ class GearPair:
     mesh_damping_ratio: float = 0.06
 
     def __post_init__(self) -> None:
+        _coerce(
+            self,
+            ("z_pinion", "z_gear"),
+            tuple(
+                f
+                for f in (
+                    "module", "pressure_angle", "addendum_coeff", "clearance_coeff",
+                    "profile_shift_pinion", "profile_shift_gear", "face_width",
+                    "bore_radius_pinion", "bore_radius_gear", "youngs_modulus",
+                    "poisson_ratio", "cutter_tip_radius", "inertia_pinion",
+                    "inertia_gear", "mass_pinion", "mass_gear", "mesh_damping_ratio",
+                )
+            ),
+        )  # fmt: skip
         for name in ("z_pinion", "z_gear"):
             z = getattr(self, name)
-            if isinstance(z, bool) or not isinstance(z, int) or z < 5:
+            if not _is_integer(z) or z < 5:
                 raise ValueError(f"{name} must be an integer >= 5, got {z!r}")
         _require_positive(
             module=self.module,
@@ -363,6 +416,29 @@ class GearPair:
             if g.tip_radius <= g.form_radius:
                 raise ValueError(
                     f"the {label} has no involute flank (tip below form circle)"
+                )
+            if g.tip_half_thickness <= 0:
+                raise ValueError(
+                    f"the {label} teeth are pointed (flanks cross below the tip "
+                    f"circle, z={g.n_teeth}, x={g.profile_shift}): reduce its "
+                    "profile shift or addendum"
+                )
+        for tip, root, label in (
+            (
+                self.pinion.tip_radius,
+                self.gear.root_radius,
+                "pinion tip hits the gear root",
+            ),
+            (
+                self.gear.tip_radius,
+                self.pinion.root_radius,
+                "gear tip hits the pinion root",
+            ),
+        ):
+            if self.centre_distance - tip - root <= 0:
+                raise ValueError(
+                    f"no tip clearance: the {label} (reduce the addendum or the "
+                    "profile shifts)"
                 )
         eps = self.contact_ratio
         if not eps >= 1.0:
@@ -612,6 +688,7 @@ class Spall:
     placement: str = "flank"
 
     def __post_init__(self) -> None:
+        _coerce(self, ("tooth",), ("width", "length", "depth", "angle", "x_start"))
         _require_positive(
             width=self.width, length=self.length, depth=self.depth, x_start=self.x_start
         )
@@ -634,11 +711,7 @@ class Spall:
                 f"spall depth {self.depth:.6g} m exceeds half its width "
                 f"{0.5 * self.width:.6g} m: Eqs. 4-6 cannot describe it"
             )
-        if (
-            isinstance(self.tooth, bool)
-            or not isinstance(self.tooth, int)
-            or self.tooth < 0
-        ):
+        if not _is_integer(self.tooth) or self.tooth < 0:
             raise ValueError(
                 f"tooth must be a non-negative integer, got {self.tooth!r}"
             )

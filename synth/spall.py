@@ -53,6 +53,7 @@ __all__ = [
     "SectionProperties",
     "ellipsoid_centre",
     "flank_chord_angle",
+    "section_centres",
     "section_properties",
     "spall_along_flank",
 ]
@@ -125,13 +126,17 @@ class SectionProperties:
     depth: NDArray[np.float64]
 
 
-def _section_centres(
+def section_centres(
     spall: Spall,
     centre: tuple[float, float],
     x: NDArray[np.float64],
     h: NDArray[np.float64],
 ) -> tuple[float, NDArray[np.float64]]:
-    """Ellipsoid centre height per section: fixed ("chord") or on the flank."""
+    """Return the ellipsoid centre (x_os, y_os per section) for the placement.
+
+    ``"chord"``: fixed at Eq. 6's centre; ``"flank"``: shifted per section by
+    the flank's offset from the chord, :math:`h(x) - y_{chord}(x)`.
+    """
     x_os, y_os = centre
     if spall.placement == "chord":
         return x_os, np.full_like(x, y_os)
@@ -222,7 +227,7 @@ def section_properties(
         )
     if centre is None:
         raise ValueError("centre (x_os, y_os) is required with a spall")
-    x_os, y_os = _section_centres(spall, centre, xa, h)
+    x_os, y_os = section_centres(spall, centre, xa, h)
     b_x, c_x = _section_axes(spall, x_os, xa)
     lower = np.maximum(-b_x, -h - y_os)
     upper = np.minimum(b_x, h - y_os)

@@ -47,7 +47,7 @@ from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import cumulative_simpson, quad
+from scipy.integrate import cumulative_simpson, quad, simpson
 from scipy.optimize import brentq
 
 from synth.geometry import (
@@ -61,12 +61,13 @@ from synth.geometry import (
     trochoid_point,
 )
 from synth.params import GearGeometry, GearPair, Spall
-from synth.spall import _section_centres, ellipsoid_centre, section_properties
+from synth.spall import ellipsoid_centre, section_centres, section_properties
 
 __all__ = [
     "SAINSOT_COEFFICIENTS",
     "SHEAR_FACTOR",
     "MeshStiffness",
+    "check_spall_fits",
     "fillet_foundation_compliance",
     "hertzian_stiffness",
     "involute_segment_compliances",
@@ -130,21 +131,38 @@ def hertzian_stiffness(
 
 
 def sainsot_coefficients(g: GearGeometry) -> dict[str, float]:
-    """Sainsot's L*, M*, P*, Q* for a gear (h_fi = r_f/r_int, θ_f = b/r)."""
+    """Sainsot's L*, M*, P*, Q* for a gear (h_fi = r_f/r_int, θ_f = b/r).
+
+    Warns when a coefficient leaves the range the fit was made on
+    (``_SAINSOT_RANGES``, as ROSS gives them) and raises ``ValueError`` when
+    it is more than a quarter of that range outside: there the polynomial is
+    meaningless (a 3 mm bore on the paper's pinion gives M* = 13.8 against a
+    fitted 1.08-3.29 and a mesh stiffness 74 % too low).
+    """
     h = g.root_radius / g.bore_radius
     th = g.root_half_angle
     out = {}
     for key, (a, b, c, d, e, f) in SAINSOT_COEFFICIENTS.items():
         out[key] = a / th**2 + b * h**2 + c * h / th + d / th + e * h + f
         lo, hi = _SAINSOT_RANGES[key]
-        if not lo <= out[key] <= hi:
-            warnings.warn(
-                f"Sainsot's fillet-foundation fit extrapolates: {key}* = "
-                f"{out[key]:.4g} "
-                f"outside its fitted range [{lo}, {hi}] (h_fi={h:.3g}, θ_f={th:.3g} "
-                "rad)",
-                stacklevel=3,
+        if lo <= out[key] <= hi:
+            continue
+        margin = 0.25 * (hi - lo)
+        where = (
+            f"{key}* = {out[key]:.4g} for h_fi = r_f/r_int = {h:.3g}, "
+            f"θ_f = {th:.3g} rad"
+        )
+        if not lo - margin <= out[key] <= hi + margin:
+            raise ValueError(
+                f"Sainsot's fillet-foundation fit does not apply: {where}, fitted "
+                f"range [{lo}, {hi}]; choose a bore radius nearer r_f/4 "
+                f"(r_f = {g.root_radius * 1e3:.4g} mm)"
             )
+        warnings.warn(
+            f"Sainsot's fillet-foundation fit extrapolates: {where}, fitted range "
+            f"[{lo}, {hi}]",
+            stacklevel=3,
+        )
     return out
 
 
@@ -236,7 +254,7 @@ def _tooth_tables(g: GearGeometry) -> _ToothTables:
     fil = _cumulate(
         u, xt, -dxt, 1.0 / (2.0 / 3.0 * L * yt**3), 1.0 / (2.0 * L * yt), x_root
     )
-    a_lo = g.form_roll_length / g.base_radius - g.half_base_angle
+    a_lo = g.form_load_angle
     a_hi = tip_load_angle(g)
     alpha = np.linspace(a_lo, a_hi, _N_INVOLUTE)
     xi, yi = involute_point(g, alpha)
@@ -271,7 +289,7 @@ def _spall_extent(
         # > 0 where the ellipsoid reaches into the tooth
         xa = np.atleast_1d(np.asarray(xv, dtype=np.float64))
         h = flank_half_thickness(g, xa)
-        _, y_c = _section_centres(spall, centre, xa, h)
+        _, y_c = section_centres(spall, centre, xa, h)
         b_x = r * np.sqrt(np.clip(1.0 - ((x_os - xa) / r) ** 2, 0.0, None))
         out = h - (y_c - b_x)
         return out if np.ndim(xv) else float(out[0])
@@ -368,16 +386,38 @@ def _involute_compliances(
             centre=st.centre,
             contact_loss_depth=contact_loss_depth,
         ).contact_length
-    j0, j1, j2, ja = j
+    out = _beam_compliances(
+        x_p - t.x_root, y_p, alpha1, *j, youngs_modulus, poisson_ratio
+    )
+    out["fillet"] = fillet_foundation_compliance(g, alpha1, youngs_modulus)
+    out["contact_length"] = contact_length
+    return out
+
+
+def _beam_compliances(
+    xi_p: ArrayLike,
+    y_p: ArrayLike,
+    alpha1: ArrayLike,
+    j0: ArrayLike,
+    j1: ArrayLike,
+    j2: ArrayLike,
+    ja: ArrayLike,
+    youngs_modulus: float,
+    poisson_ratio: float,
+) -> dict[str, NDArray[np.float64]]:
+    """Bending, shear and axial compliance from the cumulative integrals J_k, J_A.
+
+    ``xi_p`` is the contact's x measured from the beam's origin (where the
+    J_k are measured from), M = K - ξ cos α1 with K = ξ_P cos α1 - y_P sin α1.
+    """
     ca, sa = np.cos(alpha1), np.sin(alpha1)
-    k_arm = (x_p - t.x_root) * ca - y_p * sa
+    k_arm = np.asarray(xi_p) * ca - np.asarray(y_p) * sa
     shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson_ratio))
+    ja_ = np.asarray(ja)
     return {
         "bending": (k_arm**2 * j0 - 2 * k_arm * ca * j1 + ca**2 * j2) / youngs_modulus,
-        "shear": SHEAR_FACTOR * ca**2 * ja / shear_modulus,
-        "axial": sa**2 * ja / youngs_modulus,
-        "fillet": fillet_foundation_compliance(g, alpha1, youngs_modulus),
-        "contact_length": contact_length,
+        "shear": SHEAR_FACTOR * ca**2 * ja_ / shear_modulus,
+        "axial": sa**2 * ja_ / youngs_modulus,
     }
 
 
@@ -439,7 +479,13 @@ def pair_compliances(
     return out
 
 
-def _check_spall_fits(pair: GearPair, spall: Spall) -> None:
+def check_spall_fits(pair: GearPair, spall: Spall) -> None:
+    """Raise a one-line ``ValueError`` unless ``spall`` can sit on ``pair``'s pinion.
+
+    Checks the tooth index, length against the face width, x_start on the
+    active flank, that the ellipsoid stays above the root fillet and does not
+    open the whole face width; warns when the chord runs past the tip.
+    """
     if spall.tooth >= pair.z_pinion:
         raise ValueError(
             f"spall tooth index {spall.tooth} does not exist on a "
@@ -466,11 +512,15 @@ def _check_spall_fits(pair: GearPair, spall: Spall) -> None:
         )
     st = _spall_tables(pair.pinion, spall)  # raises if the section is cut through
     if st.min_footprint_length <= 0.01 * pair.face_width:
+        why = (
+            f" (with placement 'chord' its {math.degrees(spall.angle):.3g} deg chord "
+            "dives into the convex flank; 'flank' placement avoids that)"
+            if spall.placement == "chord"
+            else ""
+        )
         raise ValueError(
-            "as placed by Eq. 6 the spall opens the whole face width of the flank "
-            f"(angle {math.degrees(spall.angle):.3g} deg tilts its chord into the "
-            "tooth); "
-            "reduce its length or angle, or place it along the flank"
+            "the spall opens the whole face width of the flank, so no contact line "
+            f"is left; reduce its length{why}"
         )
 
 
@@ -494,6 +544,8 @@ class MeshStiffness:
         Pinion tooth of that row; -1 out of contact.
     samples_per_mesh : int
     z_pinion : int
+    mean : float
+        Mean stiffness over the revolution [N/m] (see below).
     """
 
     angle: NDArray[np.float64]
@@ -510,10 +562,10 @@ class MeshStiffness:
         """Spacing of the angle grid [rad]."""
         return 2.0 * math.pi / self.angle.size
 
-    @property
-    def mean(self) -> float:
-        """Mean stiffness over the revolution [N/m]."""
-        return float(np.mean(self.stiffness))
+    mean: float
+    """Mean of k(θ) over the revolution [N/m], integrated over the path of
+    contact (not the average of the samples, which the contact jumps bias by
+    +0.16 % at 100 samples per mesh and +3.8 % at 4)."""
 
     def lookup(self, angle: ArrayLike) -> NDArray[np.float64]:
         """Stiffness [N/m] at pinion angles (any total rotation), interpolated."""
@@ -577,10 +629,12 @@ def mesh_stiffness(
         raise ValueError(
             f"samples_per_mesh must be an integer, got {samples_per_mesh!r}"
         )
-    if samples_per_mesh < 4:
-        raise ValueError(f"samples_per_mesh must be >= 4, got {samples_per_mesh}")
+    if not 4 <= samples_per_mesh <= 100_000:
+        raise ValueError(
+            f"samples_per_mesh must be in [4, 100000], got {samples_per_mesh}"
+        )
     if spall is not None:
-        _check_spall_fits(pair, spall)
+        check_spall_fits(pair, spall)
     spm = int(samples_per_mesh)
     z = pair.z_pinion
     n_pairs = pair.max_pairs_in_contact
@@ -622,7 +676,33 @@ def mesh_stiffness(
         pinion_tooth=np.where(contact, tooth, -1).astype(np.int64),
         samples_per_mesh=spm,
         z_pinion=z,
+        mean=_mean_over_path(pair, spall, contact_loss_depth),
     )
+
+
+def _mean_over_path(
+    pair: GearPair, spall: Spall | None, contact_loss_depth: float
+) -> float:
+    """Revolution mean of k(θ): every tooth's pair stiffness integrated over s.
+
+    Over a revolution each of the z_p pinion teeth sweeps the whole path of
+    contact once while the pinion turns 2π, i.e. the contact moves
+    z_p·p_b along the line of action, so
+    mean = Σ_teeth ∫ k_pair(s) ds / (z_p p_b) (Simpson on 513 nodes per curve).
+    """
+    s = np.linspace(pair.contact_start, pair.contact_end, 513)
+    total = (pair.z_pinion - (spall is not None)) * simpson(
+        1.0 / pair_compliances(pair, s)["total"], x=s
+    )
+    if spall is not None:
+        k_sp = (
+            1.0
+            / pair_compliances(pair, s, spall, contact_loss_depth=contact_loss_depth)[
+                "total"
+            ]
+        )
+        total += simpson(k_sp, x=s)
+    return float(total / (pair.z_pinion * pair.base_pitch))
 
 
 def tooth_compliance_quad(
@@ -693,7 +773,7 @@ def tooth_compliance_quad(
 
         return f
 
-    a_lo = g.form_roll_length / g.base_radius - g.half_base_angle
+    a_lo = g.form_load_angle
     breaks: list[float] = []
     if spall is not None:
         st = _spall_tables(g, spall)
@@ -755,12 +835,8 @@ def involute_segment_compliances(
     dx, _ = involute_derivative(g, alpha)
     x0 = float(x[0])
     cum = _cumulate(alpha, x, dx, 1.0 / (2.0 / 3.0 * L * y**3), 1.0 / (2.0 * L * y), x0)
-    ca, sa = math.cos(alpha1), math.sin(alpha1)
-    k_arm = (float(x[-1]) - x0) * ca - float(y[-1]) * sa
-    shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson_ratio))
-    j0, j1, j2, ja = (float(getattr(cum, k)[-1]) for k in ("j0", "j1", "j2", "ja"))
-    return {
-        "bending": (k_arm**2 * j0 - 2 * k_arm * ca * j1 + ca**2 * j2) / youngs_modulus,
-        "shear": SHEAR_FACTOR * ca**2 * ja / shear_modulus,
-        "axial": sa**2 * ja / youngs_modulus,
-    }
+    j = (float(getattr(cum, k)[-1]) for k in ("j0", "j1", "j2", "ja"))
+    out = _beam_compliances(
+        float(x[-1]) - x0, float(y[-1]), alpha1, *j, youngs_modulus, poisson_ratio
+    )
+    return {key: float(v) for key, v in out.items()}

@@ -65,7 +65,7 @@ def test_radii(pair):
 def test_trochoid_meets_involute(pair, member, polar, radius):
     g = getattr(pair, member)
     xt, yt = trochoid_point(g, g.pressure_angle)
-    a_j = g.form_roll_length / g.base_radius - g.half_base_angle
+    a_j = g.form_load_angle
     xi, yi = involute_point(g, a_j)
     assert math.hypot(xt - xi, yt - yi) < 1e-12
     assert_allclose(math.atan2(yt, xt), polar, atol=1e-7)  # physics.md oracle 3
@@ -94,9 +94,7 @@ def test_general_fillet_abscissa_joins_any_tip_radius():
     assert_allclose(g.fillet_centre_abscissa, b_paper, rtol=1e-14)
     small = GearPair.paper(cutter_tip_radius=0.38 * m).pinion
     xt, yt = trochoid_point(small, small.pressure_angle)
-    xi, yi = involute_point(
-        small, small.form_roll_length / small.base_radius - small.half_base_angle
-    )
+    xi, yi = involute_point(small, small.form_load_angle)
     assert math.hypot(xt - xi, yt - yi) < 1e-12
     b_wrong = math.pi * m / 4 + 1.32 * m * math.tan(a0) + 0.38 * m * math.cos(a0)
     # with the paper's b the fillet would miss the involute by ~1.6e-4 rad (physics.md)
@@ -189,6 +187,32 @@ def test_profile_shift_centre_distance():
     assert pair.contact_ratio > 1
 
 
+@pytest.mark.parametrize(("x1", "x2"), [(0.3, -0.1), (0.5, 0.2), (0.1, 0.1)])
+def test_shifted_profiles_join_and_fit(x1, x2):
+    pair = GearPair.paper(profile_shift_pinion=x1, profile_shift_gear=x2)
+    for g in (pair.pinion, pair.gear):
+        xt, yt = trochoid_point(g, g.pressure_angle)
+        xi, yi = involute_point(g, g.form_load_angle)
+        assert math.hypot(xt - xi, yt - yi) < 1e-12
+        assert g.tip_half_thickness > 0
+        assert_allclose(
+            math.hypot(*trochoid_point(g, math.pi / 2)), g.root_radius, rtol=1e-14
+        )
+    # tip-to-root clearance at the working centre distance stays positive
+    assert pair.centre_distance - pair.pinion.tip_radius - pair.gear.root_radius > 0
+
+
+def test_numpy_scalars_are_accepted_as_plain_numbers():
+    pair = GearPair.paper(z_pinion=np.int64(27), module=np.float32(5e-3))
+    assert type(pair.z_pinion) is int and type(pair.module) is float
+    assert_allclose(pair.contact_ratio, GearPair.paper().contact_ratio, rtol=1e-6)
+
+
+def test_paper_tip_thickness():
+    # top land of the HCR pinion: 2 y_tip ~ 2.07 mm (0.41 m), positive but thin
+    assert_allclose(GearPair.paper().pinion.tip_half_thickness * 2e3, 2.067, atol=2e-3)
+
+
 def test_ordinary_pair_builds():
     pair = GearPair.ordinary_example()
     assert 1 < pair.contact_ratio < 2
@@ -210,8 +234,16 @@ def test_ordinary_pair_builds():
         ({"poisson_ratio": 0.6}, "poisson_ratio"),
         ({"cutter_tip_radius": 8e-3}, "cutter_tip_radius"),
         ({"youngs_modulus": float("nan")}, "youngs_modulus"),
+        ({"profile_shift_pinion": 1.0, "profile_shift_gear": 1.0}, "pointed"),
+        ({"z_pinion": 15, "profile_shift_pinion": 0.9}, "pointed"),
     ],
 )
 def test_bad_pair_is_refused(overrides, match):
     with pytest.raises(ValueError, match=match):
         GearPair.paper(**overrides)
+
+
+def test_negative_shift_undercuts_the_hcr_pinion():
+    # h_a* = 1.32 leaves no margin: x = -0.2 on the 27-tooth pinion undercuts it
+    with pytest.raises(ValueError, match="undercut"):
+        GearPair.paper(profile_shift_pinion=-0.2, profile_shift_gear=0.4)

@@ -74,9 +74,60 @@ def test_ordinary_pair_alternates_one_and_two():
     assert k.pair_stiffness.shape == (2, 62 * SPM)
 
 
-def test_healthy_stiffness_repeats_every_mesh_period(healthy):
-    periods = healthy.stiffness.reshape(27, SPM)
-    assert_allclose(periods, np.broadcast_to(periods[0], periods.shape), rtol=1e-14)
+def test_angle_zero_is_tooth_zero_entering_mesh(pair, healthy):
+    # docs/conventions.md: pinion angle 0 is the instant tooth 0 enters mesh
+    assert healthy.pinion_tooth[0, 0] == 0
+    assert_allclose(healthy.roll_distance[0, 0], pair.contact_start, rtol=1e-14)
+    # one step later the contact has rolled r_bp * dθ along the line of action
+    assert_allclose(
+        healthy.roll_distance[0, 1] - healthy.roll_distance[0, 0],
+        pair.pinion.base_radius * healthy.angle_step,
+        rtol=1e-12,
+    )
+    assert healthy.pinion_tooth[0, SPM] == 1  # tooth 1 enters one mesh period later
+
+
+@pytest.mark.parametrize("frac", [0.0, 0.05, 0.1, 0.37, 0.81])
+def test_revolution_matches_direct_sum_over_pairs(pair, spalled, frac):
+    # independent assembly: at pinion angle θ the contacts of the pairs in mesh
+    # lie at s_start + r_bp θ' + j p_b (θ' = θ within the mesh period)
+    spall = Spall.paper()
+    for period in (0, 1, 2, 13):
+        i = period * SPM + round(frac * SPM)
+        theta = spalled.angle[i] - period * 2 * math.pi / 27
+        total = 0.0
+        for j in range(3):
+            s = (
+                pair.contact_start
+                + pair.pinion.base_radius * theta
+                + j * pair.base_pitch
+            )
+            if s > pair.contact_end:
+                continue
+            tooth = (period - j) % 27
+            sp = spall if tooth == spall.tooth else None
+            total += 1.0 / pair_compliances(pair, s, sp)["total"][0]
+        assert_allclose(spalled.stiffness[i], total, rtol=1e-12)
+
+
+def test_mean_is_exact_not_sample_biased(pair):
+    dense = np.mean(mesh_stiffness(pair, samples_per_mesh=4000).stiffness)
+    for spm in (4, 20, 100):
+        k = mesh_stiffness(pair, samples_per_mesh=spm)
+        assert_allclose(
+            k.mean, dense, rtol=1e-4
+        )  # the samples' average is off by 3.8 % at 4
+    assert np.mean(mesh_stiffness(pair, samples_per_mesh=4).stiffness) > 1.03 * dense
+
+
+def test_profile_shifted_pair(pair):
+    shifted = GearPair.paper(profile_shift_pinion=0.3, profile_shift_gear=-0.1)
+    k = mesh_stiffness(shifted, samples_per_mesh=50)
+    assert set(np.unique(k.pairs_in_contact)) <= {1, 2, 3}
+    assert_allclose(
+        np.mean(k.pairs_in_contact), shifted.contact_ratio, atol=1.0 / 50
+    )  # time-average of pairs in contact is the contact ratio
+    assert 2.5e8 < k.mean < 3.5e8
 
 
 def test_total_is_sum_of_pairs(healthy):
@@ -104,8 +155,9 @@ def test_spall_acts_only_while_spalled_tooth_contacts_at_or_beyond_x_start(
     out = np.isnan(x_c)
     assert_allclose(ratio[out], 1.0, rtol=1e-13)  # other teeth: untouched
     before = x_c < spall.x_start
-    # below x_start the Eq. 6 ellipsoid only grazes the section (the cap is tilted)
-    assert np.all(1.0 - ratio[before] < 2e-3)
+    # below x_start the tilted Eq. 6 cap undercuts the flank slightly (its circle
+    # starts at x_os - r = 65.902 mm): measured drop <= 2e-5, far below the spall's
+    assert np.all(1.0 - ratio[before] < 1e-4)
     beyond = x_c >= spall.x_start
     assert np.all(ratio[beyond] < 1.0 - 1e-4)
     assert (1.0 - ratio).max() > 0.05
@@ -174,6 +226,11 @@ def test_lookup_is_periodic_and_interpolates(healthy):
         (Spall.paper(length=25e-3), "exceeds the face width"),
         (Spall.paper(tooth=27), "does not exist"),
         (Spall.paper(depth=1e-4, placement="chord"), "opens the whole face width"),
+        (Spall.paper(length=20e-3), "opens the whole face width"),
+        (
+            Spall.paper(x_start=64.0e-3, width=4e-3, depth=2e-3, angle=0.6),
+            "root fillet",
+        ),
     ],
 )
 def test_bad_spall_placement_is_refused(pair, spall, match):
@@ -186,7 +243,16 @@ def test_spall_near_tip_warns(pair):
         mesh_stiffness(pair, Spall.paper(x_start=72e-3), samples_per_mesh=10)
 
 
-@pytest.mark.parametrize("spm", [0, 3, 2.5, True])
+def test_sainsot_far_out_of_range_is_refused():
+    with pytest.raises(
+        ValueError, match="Sainsot's fillet-foundation fit does not apply"
+    ):
+        mesh_stiffness(GearPair.paper(bore_radius_pinion=3e-3), samples_per_mesh=10)
+    with pytest.warns(UserWarning, match="extrapolates"):
+        mesh_stiffness(GearPair.paper(bore_radius_pinion=7.5e-3), samples_per_mesh=10)
+
+
+@pytest.mark.parametrize("spm", [0, 3, 2.5, True, 10**9])
 def test_bad_samples_per_mesh(pair, spm):
     with pytest.raises(ValueError, match="samples_per_mesh"):
         mesh_stiffness(pair, samples_per_mesh=spm)

@@ -51,8 +51,10 @@ def test_custom_spall_in_mm_and_degrees(tmp_path):
         ("4,16,2,18,80", "off the active pinion flank"),
         ("4,16,2", "W,L,H,ANGLE_DEG,X_START"),
         ("4,16,x,18,66", "must be numbers"),
-        ("-4,16,2,18,66", "width must be"),
+        ("-4,16,2,18,66", r"W must be in \(0, 100\] mm"),
         ("4,30,2,18,66", "exceeds the face width"),
+        ("4,16,2,95,66", r"ANGLE_DEG must be in \[0, 90\) degrees"),
+        ("4000,16,2,18,66", r"W must be in \(0, 100\] mm"),
     ],
 )
 def test_bad_spall_exits_2_with_one_line(tmp_path, capsys, spall, match):

@@ -47,6 +47,15 @@ def parse_spall(text: str) -> Spall | None:
         raise UserError(
             f"--spall values must be numbers (mm, degrees), got {text!r}"
         ) from None
+    if not all(math.isfinite(v) for v in (w, length, h, ang, x0)):
+        raise UserError(f"--spall values must be finite numbers, got {text!r}")
+    if not 0.0 <= ang < 90.0:
+        raise UserError(f"--spall ANGLE_DEG must be in [0, 90) degrees, got {ang:g}")
+    for name, v in (("W", w), ("L", length), ("H", h)):
+        if not 0 < v <= 100.0:
+            raise UserError(f"--spall {name} must be in (0, 100] mm, got {v:g}")
+    if not 0 < x0 <= 2000.0:
+        raise UserError(f"--spall X_START must be a centre-line x in mm, got {x0:g}")
     return Spall(
         width=w * 1e-3,
         length=length * 1e-3,
@@ -135,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
     write_csv(args.out, result)
     if args.plot is not None:
         plot(args.plot, healthy, None if spall is None else result)
-    drop = 1.0 - result.stiffness.min() / healthy.stiffness[np.argmin(result.stiffness)]
+    drop = float(np.max(1.0 - result.stiffness / healthy.stiffness))
     print(
         f"contact ratio {pair.contact_ratio:.4f}; mean stiffness {result.mean:.4e} N/m "
         f"(healthy {healthy.mean:.4e}); largest local drop {100 * drop:.2f} %; "
