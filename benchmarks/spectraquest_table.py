@@ -134,6 +134,7 @@ def _scores(det: PhysicsDetector, seg: np.ndarray) -> dict:
     return {
         "n": seg.shape[0],
         "score": scores.mean(axis=0),
+        "pinion_std": float(scores[:, 0].std(ddof=1)),
         "decision": float(det.decision_function(seg).mean()),
         "flagged": float(det.predict(seg).mean()),
         "pinion_suspect": float(np.mean(suspect == "pinion")),
@@ -232,8 +233,8 @@ def markdown(data: Path = DATA) -> str:
         out += [
             "| load | healthy segments fitted | threshold pinion / gear [dB] | "
             "score pinion h → b [dB] | score gear h → b [dB] | decision h → b | "
-            "flagged h / b | pinion named h / b |",
-            "|---:|---:|---:|---:|---:|---:|---:|---:|",
+            "flagged h / b | pinion named h / b | pinion separation [healthy std] |",
+            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         rows = fn(files, **kw)
         summary.append((title, rows))
@@ -246,9 +247,25 @@ def markdown(data: Path = DATA) -> str:
                 f"{h['score'][1]:.2f} → {b['score'][1]:.2f} | "
                 f"{h['decision']:.2f} → {b['decision']:.2f} | "
                 f"{h['flagged']:.2f} / {b['flagged']:.2f} | "
-                f"{h['pinion_suspect']:.2f} / {b['pinion_suspect']:.2f} |"
+                f"{h['pinion_suspect']:.2f} / {b['pinion_suspect']:.2f} | "
+                f"{(b['score'][0] - h['score'][0]) / h['pinion_std']:.2f} |"
             )
         out.append("")
+    out += [
+        "### Finding: the baseline detector barely separates this data",
+        "",
+        "Pinion separation is (mean broken - mean healthy segment score) over the "
+        "healthy segments' standard deviation. Under protocol A (the one "
+        "`tests/test_spectraquest.py` asserts) the broken tooth moves the mean "
+        "pinion score by about a third of a healthy standard deviation at 0 % and "
+        "50 % load and about one at 90 %, while the threshold sits 3 standard "
+        "deviations up: no healthy segment is flagged, but only 12 % / 0 % / 0 % "
+        "of the broken segments are (0 / 50 / 90 % load). The score ranks broken "
+        "above healthy on average; as a detector at mean + 3 std it misses this "
+        "fault. The test records these rates and bounds them from below at the "
+        "measured values; the score was not re-tuned on this data.",
+        "",
+    ]
     out += _reading(table, names, n_ch, summary)
     return "\n".join(out) + "\n"
 

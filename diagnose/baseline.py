@@ -46,7 +46,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from diagnose.spectral import amplitude_spectrum
-from diagnose.tsa import refine_speed
+from diagnose.tsa import _refine_speed
 
 __all__ = [
     "SHAFTS",
@@ -64,6 +64,9 @@ SHAFTS: tuple[str, str] = ("pinion", "gear")
 _FRACTION_FLOOR = 1e-12
 # Shortest record on which the speed is refined on the mesh line.
 _MIN_REFINE_SAMPLES = 16
+# Least height of the mesh line above its local median floor to refine on it
+# [dB] (diagnose.tsa.refine_speed's min_snr_db).
+_REFINE_LINE_DB = 10.0
 
 
 def gear_frequencies(
@@ -642,7 +645,9 @@ def _refine_rows(
 
     :func:`diagnose.tsa.refine_speed` reads the largest line within
     ``± tolerance`` of the nominal mesh frequency. A record too short to
-    resolve it (< 16 samples) or a mesh line above fs/2 keeps the nominal.
+    resolve it (< 16 samples), a mesh line above fs/2, or no line standing
+    ``_REFINE_LINE_DB`` above the local floor (noise only) keeps the nominal,
+    silently (one warning per segment would drown the caller).
     """
     if not (np.isfinite(tolerance) and 0 <= tolerance < 1):
         raise ValueError(f"speed_tolerance must be in [0, 1), got {tolerance!r}")
@@ -651,10 +656,14 @@ def _refine_rows(
     out = pinion_hz.copy()
     for i, (s, f0) in enumerate(zip(signals, pinion_hz, strict=True)):
         if f0 * z_pinion * (1 + tolerance) < fs / 2 and np.ptp(s) > 0:
-            out[i] = (
-                refine_speed(
-                    s, fs, nominal_rpm=60.0 * f0, n_teeth=z_pinion, search=tolerance
-                )
-                / 60.0
+            rpm, line_db, need_db = _refine_speed(
+                s[np.newaxis],
+                fs,
+                f_nom=f0 * z_pinion,
+                order=z_pinion,
+                search=tolerance,
+                min_snr_db=_REFINE_LINE_DB,
             )
+            if line_db >= need_db:  # else no mesh line: keep the nominal
+                out[i] = rpm / 60.0
     return out

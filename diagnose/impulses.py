@@ -25,7 +25,11 @@ out quickly (it collects the same lines); so the *lowest frequency* within
 ``guard`` of the best is kept, provided its own fundamental stands
 ``line_snr`` above the floor (a true fundamental is a line, a sub-harmonic's
 is not). With ``expected_hz``, each method takes the candidate nearest to it
-among those within 50 % of its best score instead.
+among those within 50 % of its best score instead; in the envelope spectrum
+only among candidates that pass the same significance checks (fundamental
+``line_snr`` above the floor, comb lines ``min_comb_snr`` above it on
+average), so an expected value never turns noise into an
+estimate: with no significant line the estimate is NaN.
 
 References
 ----------
@@ -70,7 +74,10 @@ class FaultFrequencyEstimate:
     frequency_hz : float
         Combined estimate of the impulse repetition frequency [Hz]: the
         envelope-spectrum value if it agrees with the median of the three
-        methods, else that median.
+        methods, else that median. NaN when there is no significant
+        periodicity: the envelope spectrum has no line at the estimate
+        standing ``line_snr`` above its floor, or its comb's lines stand less
+        than ``min_comb_snr`` above it on average (then ``agreement`` is 0).
     envelope_hz, cepstrum_hz, autocorrelation_hz : float
         Each method's estimate [Hz] (NaN if the method found nothing).
     agreement : float
@@ -141,7 +148,13 @@ def _select(
         peaks = np.array([int(np.argmax(s))])
     best = float(np.max(s[peaks]))
     if expected is not None:
-        ok = peaks[s[peaks] >= 0.5 * best]
+        ok = [
+            i
+            for i in peaks[s[peaks] >= 0.5 * best]
+            if accept is None or accept(float(cand[i]))
+        ]
+        if not ok:
+            return None
         err = np.abs(np.log(cand[ok] / expected))
         return float(cand[ok[int(np.argmin(err))]])
     for i in peaks[s[peaks] >= guard * best]:  # in the preferred order
@@ -195,8 +208,9 @@ def _envelope_method(
     n_harm: int,
     guard: float,
     line_snr: float,
+    min_comb_snr: float,
     expected: float | None,
-) -> tuple[float, float, int, Callable[[float], tuple[float, int]]]:
+) -> tuple[float, float, int, Callable[[float], tuple[float, int, float]]]:
     freq, amp = envelope_spectrum(x, fs, band=band, squared=True)
     df = freq[1] - freq[0]
     size = int(max(41, 8 * fmin / df)) | 1
@@ -212,6 +226,9 @@ def _envelope_method(
     h_eff = max(1, min(n_harm, int((freq.size - 1) // k_hi)))
     cand = np.arange(k_lo, k_hi + 1)
     score = _lag_comb(snr, cand, h_eff)
+    def comb(f: float) -> float:
+        k = int(np.clip(round(f / df) - k_lo, 0, cand.size - 1))
+        return float(score[k])
 
     def line(f: float, h: int) -> float:
         w = int(np.ceil(h / 2)) + 1
@@ -225,16 +242,16 @@ def _envelope_method(
         score,
         guard=guard,
         expected=expected,
-        accept=lambda f: line(f, 1) >= line_snr,
+        accept=lambda f: line(f, 1) >= line_snr and comb(f) >= min_comb_snr,
     )
     if chosen is None:
-        return float("nan"), float("nan"), 0, lambda f: (float("nan"), 0)
+        return float("nan"), float("nan"), 0, lambda f: (float("nan"), 0, float("nan"))
     f0 = chosen
 
-    def summary(f: float) -> tuple[float, int]:
+    def summary(f: float) -> tuple[float, int, float]:
         fund = line(f, 1)
         n_sig = sum(line(f, h) >= line_snr for h in range(1, h_eff + 1))
-        return float(20 * np.log10(max(fund, 1e-300))), int(n_sig)
+        return float(20 * np.log10(max(fund, 1e-300))), int(n_sig), comb(f)
 
     # refine with the interpolated harmonics that stand above the floor
     hs = np.arange(1, h_eff + 1)
@@ -245,7 +262,7 @@ def _envelope_method(
     use = (w >= line_snr) & np.isfinite(f_pk)
     if np.any(use):
         f0 = float(np.sum(w[use] * hs[use] * f_pk[use]) / np.sum(w[use] * hs[use] ** 2))
-    snr_db, n_sig = summary(f0)
+    snr_db, n_sig, _ = summary(f0)
     return f0, snr_db, n_sig, summary
 
 
@@ -334,6 +351,7 @@ def estimate_fault_frequency(
     n_harmonics: int = 5,
     guard: float = 0.9,
     line_snr: float = 3.0,
+    min_comb_snr: float = 4.0,
     rtol: float = 0.02,
 ) -> FaultFrequencyEstimate:
     """Estimate the repetition frequency of impulses in a signal.
@@ -366,6 +384,13 @@ def estimate_fault_frequency(
         Amplitude ratio to the median floor for an envelope-spectrum line to
         count as present (3.0 ≈ 9.5 dB; Rayleigh noise exceeds it with
         probability 2**-9 in a single bin).
+    min_comb_snr : float, default 4.0
+        Significance of the envelope-spectrum comb: the mean height above
+        the median floor of its ``n_harmonics`` lines at the estimate [-]. On
+        white noise the best of ~10^3 candidate combs reaches about 2.8; an
+        impulse train at -5 dB SNR 30-50. Below it (or with the fundamental
+        under ``line_snr``) there is no significant periodicity and
+        ``frequency_hz`` is NaN.
     rtol : float, default 0.02
         Relative tolerance for two methods to agree.
 
@@ -415,7 +440,7 @@ def estimate_fault_frequency(
             raise ValueError(f"band must satisfy 0 <= low < high, got {band!r}")
         b = (lo, min(hi, fs / 2))
     f_env, _, _, summary = _envelope_method(
-        arr, fs, b, fmin, fmax, n_harmonics, guard, line_snr, expected_hz
+        arr, fs, b, fmin, fmax, n_harmonics, guard, line_snr, min_comb_snr, expected_hz
     )
     f_cep = _cepstrum_method(arr, fs, b, fmin, fmax, n_harmonics, guard, expected_hz)
     f_ac = _autocorrelation_method(
@@ -432,14 +457,18 @@ def estimate_fault_frequency(
         f_hat = consensus
     dev = np.abs(values - f_hat) / f_hat
     agreement = float(np.sum(np.where(np.isfinite(dev), dev <= rtol, False)) / 3.0)
-    snr_db, n_sig = summary(f_hat)
+    snr_db, n_sig, comb_snr = summary(f_hat)
+    fund = 10 ** (snr_db / 20) if np.isfinite(snr_db) else 0.0
+    if not (fund >= line_snr and comb_snr >= min_comb_snr):
+        # no envelope line stands above the floor: no significant periodicity
+        f_hat, agreement = float("nan"), 0.0
     return FaultFrequencyEstimate(
         frequency_hz=f_hat,
         envelope_hz=float(f_env),
         cepstrum_hz=float(f_cep),
         autocorrelation_hz=float(f_ac),
         agreement=agreement,
-        spread=float(np.nanmax(dev)),
+        spread=float(np.nanmax(dev)) if np.isfinite(f_hat) else float("nan"),
         band_hz=(float(b[0]), float(b[1])),
         envelope_snr_db=snr_db,
         n_harmonics=n_sig,

@@ -527,7 +527,8 @@ def fm0(
     n_teeth : int
         Mesh order :math:`Z`.
     n_harmonics : int, optional
-        Mesh harmonics summed; default all at or below the Nyquist order.
+        Mesh harmonics summed; default all below the Nyquist order ``n/2``
+        (a line exactly on Nyquist is not a resolved harmonic).
 
     Returns
     -------
@@ -537,7 +538,8 @@ def fm0(
     x = _signal(tsa_signal, "tsa_signal")
     z = _check_teeth(n_teeth, x.shape[-1])
     amp = _order_amplitudes(x)
-    k_max = (amp.shape[-1] - 1) // z
+    # harmonics strictly below the Nyquist order n/2: k z <= (n - 1) // 2
+    k_max = (x.shape[-1] - 1) // 2 // z
     if n_harmonics is not None:
         if not (isinstance(n_harmonics, int | np.integer) and n_harmonics >= 1):
             raise ValueError(

@@ -136,6 +136,10 @@ _UNIT_WORDS = frozenset(_UNIT_ALIASES) | {
     "v/v",
 }
 _TIME_SCALE = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+# A unitless time column is read as seconds only if its mean step lies in
+# [_UNITLESS_STEP_MIN_S, _UNITLESS_STEP_MAX_S] (fs 1 Hz .. 10 MHz).
+_UNITLESS_STEP_MIN_S = 1e-7
+_UNITLESS_STEP_MAX_S = 1.0
 _TIME_NAMES = {
     "time": None,
     "t": None,
@@ -1039,6 +1043,16 @@ def _time_seconds(
                 f"time {raw[0]:.17g} without a unit looks like epoch milliseconds; "
                 f"state the unit in the header, e.g. '{time.name} [ms]'",
             )
+        step = (raw[-1] - raw[0]) / max(raw.size - 1, 1)
+        if step > _UNITLESS_STEP_MAX_S or 0 < step < _UNITLESS_STEP_MIN_S:
+            _fail(
+                layout.path,
+                f"column {time.index} {time.header!r}",
+                f"time without a unit steps {step:.6g} per sample, implausible "
+                f"for seconds (fs {1 / step:.6g} Hz); state the unit in the "
+                f"header, e.g. '{time.name} [ms]', or give the sampling rate "
+                "(fs= / --fs)",
+            )
         unit = "s"
     if unit not in _TIME_SCALE:
         _fail(
@@ -1255,11 +1269,11 @@ def _resolve_fs(
                 "by more than 1 %",
             )
         if meta_fs is not None and abs(meta_fs[0] / fs - 1.0) > _FS_TOLERANCE:
-            warnings.warn(
-                f"{layout.path.name}: fs={fs:g} Hz overrides metadata "
-                f"{meta_fs[1]!r} = {meta_fs[0]:g} Hz",
-                RecordingWarning,
-                stacklevel=3,
+            _fail(
+                layout.path,
+                "",
+                f"fs={fs:g} Hz disagrees with metadata {meta_fs[1]!r} = "
+                f"{meta_fs[0]:g} Hz by more than 1 %",
             )
         return float(fs), "caller"
     if meta_fs is not None:
@@ -1276,8 +1290,9 @@ def _resolve_fs(
     _fail(
         layout.path,
         "",
-        "no time column and no sampling rate in the metadata; pass fs= "
-        "(the sampling rate in Hz) - it is never guessed",
+        "no time column and no sampling rate in the metadata; give the "
+        "sampling rate in Hz (fs= in Python, --fs on the command line) - it "
+        "is never guessed",
     )
 
 

@@ -14,7 +14,11 @@ speed is measured (pulse times, or the mean of an rpm channel) and the TSA is
 synchronised to the pulses; with a nominal ``rpm`` (or the recording's
 ``speed_rpm`` metadata) the speed is refined on the mesh line
 (:func:`diagnose.tsa.refine_speed`) and the refined value is reported as
-``rpm_refined``.
+``rpm_refined``, provided the mesh line stands at least 10 dB above its local
+median floor; otherwise a :class:`~diagnose.io.RecordingWarning` is issued, the
+nominal speed is kept and ``rpm_source`` says so. A tach recognised by the
+reader (``recording.tach``) is not used here unless named as ``tach_channel``
+(the CLI names it when neither ``--rpm`` nor ``--tach-channel`` is given).
 
 Verdict and its threshold
 -------------------------
@@ -37,6 +41,7 @@ universal threshold exists. The threshold comes from, in this order:
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -47,14 +52,14 @@ from numpy.typing import NDArray
 from diagnose.baseline import SHAFTS, PhysicsDetector, gear_frequencies, physics_score
 from diagnose.impulses import estimate_fault_frequency
 from diagnose.indicators import crest_factor, gear_indicators, kurtosis, rms
-from diagnose.io import Recording
+from diagnose.io import Recording, RecordingWarning
 from diagnose.spectral import (
     amplitude_spectrum,
     envelope_spectrum,
     mesh_harmonics,
     sidebands,
 )
-from diagnose.tsa import refine_speed, residual_signal, tach_pulse_times, tsa
+from diagnose.tsa import _refine_speed, residual_signal, tach_pulse_times, tsa
 
 __all__ = ["REPORT_KEYS", "analyze_recording", "format_summary", "plot_analysis"]
 
@@ -88,6 +93,11 @@ _N_HARMONICS = 5
 _N_SIDEBANDS = 3
 # Relative search window for refining a nominal rpm on the mesh line.
 _RPM_SEARCH = 0.05
+# Least height of the mesh line above its local median floor for the nominal
+# rpm to be refined on it [dB] (diagnose.tsa.refine_speed's min_snr_db).
+_RPM_LINE_DB = 10.0
+# Relative std of an rpm tach channel above which its mean is flagged [-].
+_TACH_RPM_SPREAD = 0.01
 # Units that mark an accelerometer channel (the default channel to analyse).
 _ACCELERATION_UNITS = frozenset({"m/s^2", "m/s2", "m/s²", "g"})
 # Minimum samples given to the fault-frequency estimator (see _fault_frequency).
@@ -147,8 +157,8 @@ def analyze_recording(
     Raises
     ------
     ValueError
-        Bad teeth, unknown channel, no speed reference, both ``rpm`` and a
-        tach, or a record too short for one pinion revolution.
+        Bad teeth, unknown or constant channel, no speed reference, both
+        ``rpm`` and a tach, or a record too short for one pinion revolution.
     """
     z_pinion, z_gear = _check_teeth(teeth)
     if rpm is not None and tach_channel is not None:
@@ -157,6 +167,12 @@ def analyze_recording(
     tach, tach_kind = _find_tach(recording, tach_channel)
     name = _pick_channel(recording, channel, exclude=tach_channel)
     x = recording.channel(name)
+    if x.size == 0 or np.ptp(x) == 0:
+        value = f" ({x[0]:g} throughout)" if x.size else ""
+        raise ValueError(
+            f"channel {name!r} is constant{value}: no vibration to analyse "
+            "(disconnected sensor?)"
+        )
     x = x - x.mean()
     n = x.size
 
@@ -172,6 +188,15 @@ def analyze_recording(
         rpm_used = float(np.mean(tach))
         if not rpm_used > 0:
             raise ValueError(f"tach channel '{tach_channel}' has a mean speed <= 0 rpm")
+        spread = float(np.std(tach)) / rpm_used
+        if spread > _TACH_RPM_SPREAD:
+            warnings.warn(
+                f"tach channel '{tach_channel}' varies by {100 * spread:.3g} % "
+                f"(std / mean > {100 * _TACH_RPM_SPREAD:g} %): the analysis "
+                f"assumes a constant {rpm_used:.6g} rpm (its mean)",
+                RecordingWarning,
+                stacklevel=2,
+            )
         rpm_source = f"tach rpm '{tach_channel}' (mean)"
     else:
         if rpm is None:
@@ -188,10 +213,31 @@ def analyze_recording(
                 f"mesh frequency {z_pinion * rpm_nominal / 60:.6g} Hz is above "
                 f"Nyquist {fs / 2:.6g} Hz: check --rpm, --teeth and --fs"
             )
-        rpm_used = refine_speed(
-            x, fs, nominal_rpm=rpm_nominal, n_teeth=z_pinion, search=_RPM_SEARCH
+        rpm_refined, line_db, need_db = _refine_speed(
+            x[np.newaxis],
+            fs,
+            f_nom=z_pinion * rpm_nominal / 60.0,
+            order=z_pinion,
+            search=_RPM_SEARCH,
+            min_snr_db=_RPM_LINE_DB,
         )
-        rpm_source = "nominal rpm refined on the mesh line"
+        if line_db >= need_db:
+            rpm_used = rpm_refined
+            rpm_source = "nominal rpm refined on the mesh line"
+        else:
+            rpm_used = rpm_nominal
+            rpm_source = (
+                f"nominal rpm, not refined: no mesh line above the floor "
+                f"({line_db:.3g} dB < {need_db:.3g} dB)"
+            )
+            warnings.warn(
+                f"no mesh line within {100 * _RPM_SEARCH:g} % of "
+                f"{z_pinion * rpm_nominal / 60.0:.6g} Hz stands {need_db:.3g} dB "
+                f"above the floor (largest {line_db:.3g} dB): keeping the nominal "
+                f"{rpm_nominal:.6g} rpm",
+                RecordingWarning,
+                stacklevel=2,
+            )
     freqs = gear_frequencies(rpm_used / 60.0, z_pinion=z_pinion, z_gear=z_gear)
     fp, fg, fm = (float(freqs[k]) for k in ("pinion_hz", "gear_hz", "mesh_hz"))
     if (n - 1) / fs * fp < 1.0:
@@ -329,7 +375,11 @@ def format_summary(result: dict[str, Any]) -> str:
             )
     fault = result["fault_frequency"]
     if result["fault_frequency_hz"] is None:
-        lines.append(f"fault frequency: not estimated ({fault.get('note', '')})")
+        note = fault.get("note", "")
+        if note.startswith("no significant periodicity"):
+            lines.append(f"fault frequency: {note}")
+        else:
+            lines.append(f"fault frequency: not estimated ({note})")
     else:
         lines.append(
             f"fault frequency {_fmt(result['fault_frequency_hz'], 5)} Hz "
@@ -626,6 +676,19 @@ def _fault_frequency(
         info["note"] = str(exc)
         return info
     f = est.frequency_hz
+    if not math.isfinite(f):
+        info.update(
+            methods=est.methods,
+            agreement=est.agreement,
+            band_hz=list(est.band_hz),
+            envelope_snr_db=est.envelope_snr_db,
+            search_hz=[fmin, fmax],
+            note=(
+                "no significant periodicity: no envelope-spectrum line stands "
+                "above the floor"
+            ),
+        )
+        return info
     ratios = {"pinion": f / fp, "gear": f / fg}
     nearest = min(ratios, key=lambda k: abs(math.log(ratios[k])))
     info.update(

@@ -450,13 +450,18 @@ def refine_speed(
     n_teeth: int,
     harmonic: int = 1,
     search: float = 0.05,
+    min_snr_db: float = 10.0,
 ) -> float:
     """Refine a nominal shaft speed on the mesh line of the spectrum.
 
     The largest line within ``±search`` (relative) of the nominal mesh
     harmonic ``harmonic * n_teeth * nominal_rpm / 60`` is read between bins
     (Hann window, :func:`diagnose.spectral.spectral_peak`), and the speed is
-    that frequency divided by ``harmonic * n_teeth``.
+    that frequency divided by ``harmonic * n_teeth``. The line must stand
+    ``min_snr_db`` above the local floor (the median amplitude within
+    ``±2 search`` of the nominal frequency); otherwise the spectrum holds no
+    mesh line to refine on (e.g. noise only), a ``UserWarning`` is issued and
+    the nominal speed is returned unchanged.
 
     Parameters
     ----------
@@ -472,11 +477,17 @@ def refine_speed(
         Mesh harmonic used (a higher one is more precise if it is clean).
     search : float, default 0.05
         Relative half-width of the search interval [-].
+    min_snr_db : float, default 10.0
+        Least height of the line above the local median floor [dB]. It is
+        raised to ``10 log10(log2 N) + 3`` dB when the search interval holds
+        ``N`` bins so many that the largest noise bin comes near it (white
+        noise: about 8 dB for ``N`` = 100, 11 dB for ``N`` = 10^4).
 
     Returns
     -------
     float
-        Refined speed [rev/min]. Its resolution is about ``60 * fs /
+        Refined speed [rev/min], or ``nominal_rpm`` if no line stands
+        ``min_snr_db`` above the floor. Its resolution is about ``60 * fs /
         (n_samples * harmonic * n_teeth)`` times the interpolation error (a
         few percent of a bin for a clean line).
     """
@@ -493,11 +504,57 @@ def refine_speed(
         raise ValueError(
             f"nominal mesh harmonic {f_nom:.6g} Hz is above Nyquist {fs / 2:.6g} Hz"
         )
-    arr = _as_signal(x)
+    rpm, snr_db, threshold_db = _refine_speed(
+        _as_signal(x),
+        fs,
+        f_nom=f_nom,
+        order=harmonic * n_teeth,
+        search=search,
+        min_snr_db=min_snr_db,
+    )
+    if not snr_db >= threshold_db:
+        warnings.warn(
+            f"no mesh line near {f_nom:.6g} Hz: the largest is {snr_db:.3g} dB "
+            f"above the local floor (< {threshold_db:.3g} dB); keeping the nominal "
+            f"{nominal_rpm:.6g} rpm",
+            UserWarning,
+            stacklevel=2,
+        )
+        return float(nominal_rpm)
+    return rpm
+
+
+def _refine_speed(
+    arr: NDArray[np.float64],
+    fs: float,
+    *,
+    f_nom: float,
+    order: int,
+    search: float,
+    min_snr_db: float,
+) -> tuple[float, float, float]:
+    """Speed [rpm] read on the line nearest ``f_nom``, its height and threshold.
+
+    The height [dB] is the largest bin within ``±search`` of ``f_nom`` over
+    the median of the bins within ``±2 search`` (inf on a zero floor). The
+    threshold [dB] is ``min_snr_db``, raised to 3 dB above the expected
+    largest of the ``N`` searched noise bins, ``10 log10(log2 N)`` (Rayleigh
+    amplitudes exceed ``r`` times their median with probability ``2**-r**2``).
+    """
     freq, amp = amplitude_spectrum(arr, fs, window="hann")
     amp = amp.reshape(-1, amp.shape[-1]).mean(axis=0)
     f_pk, _ = spectral_peak(freq, amp, [f_nom], search_hz=search * f_nom, window="hann")
-    return float(60.0 * f_pk[0] / (harmonic * n_teeth))
+    near = np.abs(freq - f_nom) <= search * f_nom
+    local = np.abs(freq - f_nom) <= 2 * search * f_nom
+    n_near = max(int(np.count_nonzero(near)), 2)
+    threshold_db = max(min_snr_db, 10 * math.log10(math.log2(n_near)) + 3.0)
+    peak = float(np.max(amp[near])) if np.any(near) else 0.0
+    floor = float(np.median(amp[local])) if np.any(local) else 0.0
+    if floor > 0:
+        snr_db = 20 * math.log10(max(peak / floor, 1e-300))
+    else:
+        snr_db = math.inf if peak > 0 else -math.inf
+    return float(60.0 * f_pk[0] / order), snr_db, threshold_db
 
 
 def tsa(

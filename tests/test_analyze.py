@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from diagnose.io import read_recording
+from diagnose.io import RecordingWarning, read_recording
 from diagnose.report import REPORT_KEYS, analyze_recording, format_summary
 from synth.cli import main
 
@@ -254,3 +254,102 @@ def test_too_short_for_one_revolution(tmp_path, rng, capsys):
     path = write_csv(tmp_path / "short.csv", gear_signal(rng, n=500))
     assert run_cli(path, "--teeth", ZP, ZG, "--rpm", 600) == 2
     assert "less than one pinion revolution" in capsys.readouterr().err
+
+
+def _noise_csv(tmp_path, x, name="noise.csv", header="acc [m/s^2]"):
+    path = tmp_path / name
+    with open(path, "w") as fh:
+        fh.write(f"# sample_rate_hz: {FS:g}\n{header}\n")
+        np.savetxt(fh, x, fmt="%.17g")
+    return path
+
+
+def test_white_noise_has_no_fault_frequency_and_keeps_the_nominal_rpm(tmp_path, capsys):
+    x = np.random.default_rng(2).standard_normal(2**17)
+    path = _noise_csv(tmp_path, x)
+    out = tmp_path / "r.json"
+    with pytest.warns(RecordingWarning, match=r"no mesh line .* keeping the nominal 600"):
+        assert run_cli(path, "--teeth", ZP, ZG, "--rpm", 600, "--json", out) == 0
+    r = json.loads(out.read_text())
+    assert r["fault_frequency_hz"] is None
+    assert r["rpm_refined"] == 600.0
+    assert r["rpm_source"].startswith("nominal rpm, not refined: no mesh line")
+    text = capsys.readouterr().out
+    assert "fault frequency: no significant periodicity" in text
+    assert "not refined" in text
+
+
+@pytest.mark.parametrize("value", [0.0, 3.5])
+def test_constant_channel_is_refused(tmp_path, value):
+    rec = read_recording(_noise_csv(tmp_path, np.full(20_000, value)))
+    with pytest.raises(ValueError, match=r"channel 'acc' is constant"):
+        analyze_recording(rec, teeth=(ZP, ZG), rpm=600.0)
+
+
+def test_recognised_tach_is_used_without_rpm(tmp_path, rng, capsys):
+    # a "tach [V]" column found by the reader: no --rpm, no --tach-channel
+    x = gear_signal(rng, n=40_000, fault=0.5)
+    path = write_csv(tmp_path / "tach.csv", x, tach=tach_pulses(x.size), speed_line=False)
+    out = tmp_path / "r.json"
+    assert run_cli(path, "--teeth", ZP, ZG, "--json", out) == 0
+    r = json.loads(out.read_text())
+    assert r["rpm_source"].startswith("tach pulses 'tach'")
+    assert "recognised by name" in r["rpm_source"]
+    assert_allclose(r["rpm_refined"], TRUE_RPM, rtol=1e-3)
+    assert "recognised by name" in capsys.readouterr().out
+
+
+def _speed_csv(tmp_path, x, speed):
+    path = tmp_path / "speed.csv"
+    t = np.arange(x.size) / FS
+    with open(path, "w") as fh:
+        fh.write(f"# sample_rate_hz: {FS:g}\ntime [s],acc [m/s^2],speed (rpm)\n")
+        np.savetxt(fh, np.column_stack([t, x, speed]), delimiter=",", fmt="%.17g")
+    return path
+
+
+def test_recognised_rpm_column_is_used_without_rpm(tmp_path, rng):
+    x = gear_signal(rng, n=20_000)
+    path = _speed_csv(tmp_path, x, np.full(x.size, TRUE_RPM))
+    out = tmp_path / "r.json"
+    assert run_cli(path, "--teeth", ZP, ZG, "--json", out) == 0
+    r = json.loads(out.read_text())
+    assert r["rpm_source"].startswith("tach rpm")
+    assert_allclose(r["rpm_refined"], TRUE_RPM, rtol=1e-12)
+
+
+def test_varying_rpm_tach_is_flagged(tmp_path, rng):
+    x = gear_signal(rng, n=20_000)
+    speed = TRUE_RPM * (1 + 0.05 * np.sin(np.linspace(0, 6, x.size)))
+    rec = read_recording(_speed_csv(tmp_path, x, speed), tach="speed")
+    with pytest.warns(RecordingWarning, match=r"'speed' varies by .* % .*constant"):
+        analyze_recording(rec, teeth=(ZP, ZG), tach_channel="speed")
+
+
+@pytest.mark.parametrize("flag", ["--json", "--plot"])
+def test_missing_output_directory_fails_before_the_analysis(faulty_csv, tmp_path,
+                                                            capsys, flag):
+    target = tmp_path / "absent" / "out.x"
+    assert run_cli(faulty_csv, "--teeth", ZP, ZG, "--rpm", 600, flag, target) == 2
+    err = capsys.readouterr()
+    assert f"{flag} {target}: no such directory" in err.err
+    assert err.out == ""  # nothing analysed
+
+
+def test_cli_warnings_are_one_line(tmp_path, capsys):
+    import sys
+    import warnings
+
+    x = np.random.default_rng(2).standard_normal(2**15)
+    path = _noise_csv(tmp_path, x)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        def show(message, category, filename, lineno, file=None, line=None):
+            sys.stderr.write(warnings.formatwarning(message, category, filename, lineno))
+
+        warnings.showwarning = show
+        assert run_cli(path, "--teeth", ZP, ZG, "--rpm", 600) == 0
+    err = capsys.readouterr().err
+    line = next(e for e in err.splitlines() if "no mesh line" in e)
+    assert line.startswith("warning: no mesh line")
+    assert "warnings.warn(" not in err and "report.py" not in err

@@ -123,3 +123,28 @@ def test_rejects_bad_input(rng, kwargs, msg):
 def test_rejects_several_signals():
     with pytest.raises(ValueError, match="one signal"):
         estimate_fault_frequency(np.zeros((2, 1000)), FS, fmin=10.0, fmax=100.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("expected_hz", [10.0, None])
+def test_white_noise_gives_no_estimate_even_with_expected_frequency(seed, expected_hz):
+    # fs 10 kHz, 2**17 samples of white noise: nothing periodic to find. An
+    # expected frequency used to pull the estimate onto itself (9.995 Hz,
+    # agreement 1.0, no harmonic above the floor).
+    x = np.random.default_rng(seed).standard_normal(2**17)
+    est = estimate_fault_frequency(
+        x, 10_000.0, fmin=5.0, fmax=100.0, expected_hz=expected_hz
+    )
+    assert np.isnan(est.frequency_hz)
+    assert est.agreement == 0.0
+
+
+@pytest.mark.parametrize("f0", [37.3, 91.7])
+def test_expected_frequency_keeps_a_real_train_at_minus_5_db(rng, f0):
+    x = impulse_train(rng, f0=f0, snr_db=-5.0, tone=1.0)
+    est = estimate_fault_frequency(
+        x, FS, fmin=10.0, fmax=200.0, expected_hz=1.02 * f0
+    )
+    assert_allclose(est.frequency_hz, f0, rtol=1e-3)
+    assert est.agreement == 1.0
+    assert est.n_harmonics >= 3

@@ -280,3 +280,18 @@ def test_rejects_bad_input():
 def test_constant_signal_gives_nan_not_an_exception():
     assert math.isnan(kurtosis(np.ones(16)))
     assert math.isnan(crest_factor(np.zeros(16)))
+
+
+def test_fm0_sums_mesh_harmonics_below_nyquist_only():
+    # n = 16 samples per revolution, z = 4: order 8 is exactly Nyquist and is
+    # not a mesh harmonic FM0 may count (the spec: harmonics below Nyquist)
+    from diagnose.indicators import fm0
+
+    i = np.arange(16)
+    x = np.cos(2 * np.pi * 4 * i / 16) + 0.5 * np.cos(np.pi * i)
+    assert_allclose(fm0(x, n_teeth=4), np.ptp(x) / 1.0, rtol=1e-12)
+    assert_allclose(fm0(x, n_teeth=4), fm0(x, n_teeth=4, n_harmonics=1), rtol=1e-12)
+    # odd n: order 8 of 17 is below Nyquist (8.5) and is summed
+    i = np.arange(17)
+    y = np.cos(2 * np.pi * 4 * i / 17) + 0.5 * np.cos(2 * np.pi * 8 * i / 17)
+    assert_allclose(fm0(y, n_teeth=4), np.ptp(y) / 1.5, rtol=1e-12)

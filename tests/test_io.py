@@ -460,7 +460,9 @@ def test_time_jitter_is_reported(tmp_path, rng):
 
 
 def test_no_time_and_no_fs_is_refused(tmp_path):
-    with pytest.raises(RecordingError, match=r"no time column .* pass fs="):
+    with pytest.raises(
+        RecordingError, match=r"no time column .*\(fs= in Python, --fs on the command"
+    ):
         read_recording(write(tmp_path, "a1,a2\n1,2\n3,4\n"))
 
 
@@ -487,10 +489,36 @@ def test_metadata_fs_against_time_column(tmp_path):
         read_recording(write(tmp_path, text))
 
 
-def test_caller_fs_overriding_metadata_warns(tmp_path):
+def test_caller_fs_disagreeing_with_metadata_is_refused(tmp_path):
+    # like a caller fs against the time column: a > 1 % conflict is an error,
+    # not a warning that lets the caller silently win
     path = write(tmp_path, "# fs: 1000\nax\n1\n2\n")
-    with pytest.warns(RecordingWarning, match=r"fs=2000 Hz overrides metadata 'fs'"):
-        assert read_recording(path, fs=2000).fs == 2000
+    with pytest.raises(
+        RecordingError, match=r"fs=2000 Hz disagrees with metadata 'fs' = 1000 Hz"
+    ):
+        read_recording(path, fs=2000)
+    with pytest.raises(RecordingError, match=r"fs=1011 Hz disagrees with metadata"):
+        read_recording(path, fs=1011)
+    assert read_clean(path, fs=1009).fs == 1009  # within 1 %: the caller's value
+
+
+@pytest.mark.parametrize(
+    ("t", "shown"),
+    [
+        (np.arange(10) * 2.0, r"steps 2 per sample"),  # ms at 500 Hz, say
+        (np.arange(10) * 1e-8, r"steps 1e-08 per sample"),
+    ],
+)
+def test_unitless_time_with_implausible_step_is_refused(tmp_path, t, shown):
+    path = write(tmp_path, "time,ax\n" + rows(t, np.arange(10.0), fmt="%.17g"))
+    with pytest.raises(
+        RecordingError,
+        match=shown + r".*implausible for seconds.*'time \[ms\]'.*--fs",
+    ):
+        read_recording(path)
+    # with the unit stated the same numbers read fine
+    ms = write(tmp_path, "time [ms],ax\n" + rows(np.arange(10) * 2.0, np.arange(10.0)))
+    assert_allclose(read_clean(ms).fs, 500.0)
 
 
 @pytest.mark.parametrize("fs", [0, -1.0, math.nan, math.inf, "1000"])
@@ -639,7 +667,7 @@ def test_trailing_delimiter_and_headerless_file(tmp_path):
             r"line 4, column 0 'time': time stamp goes back",
         ),
         (
-            "time,ax\n0,1\n1,2\n2,3\n4,4\n5,5\n",
+            "time,ax\n0,1\n0.1,2\n0.2,3\n0.4,4\n0.5,5\n",
             r"line 5, column 0 'time': sampling is not",
         ),
         ("time,ax\n0,1\n,2\n2,3\n", r"line 3, column 0 'time': missing time stamp"),

@@ -93,8 +93,23 @@ def _segments(data, start=0, stop=None):
     return np.concatenate([data[:, i * SEGMENT : (i + 1) * SEGMENT] for i in range(n)])
 
 
+# Measured with the cross-load calibration below (docs/spectraquest_indicators.md,
+# "Baseline detector on this data"). Separation: (mean broken - mean healthy)
+# pinion score in healthy-segment standard deviations; detection: fraction of
+# broken segments above the mean + 3 std threshold.
+#   load  separation  healthy flagged  broken flagged
+#     0     0.36          0 %            12 %
+#    50     0.36          0 %             0 %
+#    90     1.17          0 %             0 %
+# A finding, not a pass: the baseline detector barely separates this data.
+# The bounds are the measured values rounded down, so the test guards against
+# regression without claiming a detection the data do not show.
+SEPARATION_MIN = {0: 0.3, 50: 0.3, 90: 1.0}  # healthy std [-]
+DETECTION_MIN = {0: 0.1, 50: 0.0, 90: 0.0}  # fraction of broken segments [-]
+
+
 @pytest.mark.parametrize("load", LOADS)
-def test_physics_score_higher_for_broken_tooth(files, load):
+def test_physics_score_separation_for_broken_tooth(files, load):
     # Threshold and baseline from the healthy recordings of the two *other*
     # loads only: the file under test never enters the calibration.
     calibration = np.concatenate(
@@ -104,17 +119,22 @@ def test_physics_score_higher_for_broken_tooth(files, load):
     det.fit(calibration)
     healthy = _segments(files[("h", load)])
     broken = _segments(files[("b", load)])
-    s_h = det.score_shafts(healthy).mean(axis=0)
-    s_b = det.score_shafts(broken).mean(axis=0)
+    h_pin = det.score_shafts(healthy)[:, 0]
+    b_pin = det.score_shafts(broken)[:, 0]
+    separation = (b_pin.mean() - h_pin.mean()) / h_pin.std(ddof=1)
+    false_alarm = det.predict(healthy).mean()
+    detection = det.predict(broken).mean()
     print(
-        f"\nload {load} %: pinion score healthy {s_h[0]:.2f} dB, broken {s_b[0]:.2f} dB; "
-        f"gear {s_h[1]:.2f} -> {s_b[1]:.2f} dB; thresholds {det.threshold_.round(2)} dB; "
-        f"flagged healthy {det.predict(healthy).mean():.2f}, broken "
-        f"{det.predict(broken).mean():.2f}"
+        f"\nload {load} %: pinion score healthy {h_pin.mean():.2f} +- "
+        f"{h_pin.std(ddof=1):.2f} dB, broken {b_pin.mean():.2f} dB; separation "
+        f"{separation:.2f} healthy std; thresholds {det.threshold_.round(2)} dB; "
+        f"flagged healthy {false_alarm:.0%}, broken {detection:.0%} "
+        f"({healthy.shape[0]} / {broken.shape[0]} segments)"
     )
-    assert s_b[0] > s_h[0]  # the pinion's score: the shaft the detector names
+    assert separation >= SEPARATION_MIN[load]  # the pinion: the shaft it names
     assert np.mean(det.suspect_shaft(broken) == "pinion") > 0.5
-    assert det.predict(healthy).mean() <= 0.1  # the cross-load threshold holds
+    assert false_alarm <= 0.1  # the cross-load threshold holds on healthy data
+    assert detection >= DETECTION_MIN[load]
 
 
 @pytest.mark.parametrize("load", LOADS)

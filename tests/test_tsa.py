@@ -286,3 +286,19 @@ def test_rejects_bad_tach_and_orders():
         residual_signal(np.zeros(64), n_teeth=3.5)
     with pytest.raises(ValueError, match="teeth_study"):
         speed_ratio(32, 0)
+
+
+def test_refine_speed_keeps_the_nominal_on_noise():
+    # white noise has no mesh line: the largest bin within 5 % is noise, and
+    # refining on it turned 600 rpm into 584 rpm
+    x = np.random.default_rng(3).standard_normal(2**17)
+    with pytest.warns(UserWarning, match=r"no mesh line near .* keeping the nominal 600"):
+        assert refine_speed(x, 10_000.0, nominal_rpm=600.0, n_teeth=27) == 600.0
+
+
+def test_refine_speed_still_refines_a_line_in_noise():
+    fs, rpm = 10_000.0, 606.0
+    t = np.arange(2**15) / fs
+    x = 0.3 * np.cos(2 * np.pi * 27 * rpm / 60 * t)
+    x = x + np.random.default_rng(4).standard_normal(t.size)
+    assert abs(refine_speed(x, fs, nominal_rpm=600.0, n_teeth=27) - rpm) < 0.5

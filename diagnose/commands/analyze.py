@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 from pathlib import Path
 
-from diagnose.io import read_recording
+from diagnose.io import RecordingWarning, read_recording
 from diagnose.report import analyze_recording, format_summary, plot_analysis
 
 __all__ = ["HELP", "add_arguments", "run"]
@@ -72,25 +73,56 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write the four-panel report figure")
 
 
+def _one_line_warning(message, category, filename, lineno, line=None):
+    """``warnings.formatwarning`` for the CLI: one line, no source excerpt."""
+    return f"warning: {message}\n"
+
+
+def _check_output_dir(path: Path | None, flag: str) -> None:
+    if path is not None and not path.parent.is_dir():
+        raise OSError(f"{flag} {path}: no such directory {path.parent}")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the analysis; user errors raise ValueError/OSError (one line, exit 2)."""
     if not args.recording.exists():
         raise OSError(f"no such file: {args.recording}")
+    # fail before a long analysis, not after it
+    _check_output_dir(args.json, "--json")
+    _check_output_dir(args.plot, "--plot")
+    previous = warnings.formatwarning
+    warnings.formatwarning = _one_line_warning
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", RecordingWarning)
+            return _run(args)
+    finally:
+        warnings.formatwarning = previous
+
+
+def _run(args: argparse.Namespace) -> int:
     rec = read_recording(args.recording, fs=args.fs, tach=args.tach_channel)
     baseline = None
     if args.baseline:
         baseline = [read_recording(p, fs=args.fs) for p in args.baseline]
+    # the reader strips units from names ("tach (V)" -> "tach"): use its name.
+    # A tach it recognised by name is used when no speed is given at all.
+    auto_tach = args.rpm is None and args.tach_channel is None and rec.tach is not None
+    use_tach = args.tach_channel is not None or auto_tach
     result = analyze_recording(
         rec,
         teeth=(args.teeth[0], args.teeth[1]),
         rpm=args.rpm,
-        # the reader strips units from names ("tach (V)" -> "tach"): use its name
-        tach_channel=rec.tach_name if args.tach_channel is not None else None,
+        tach_channel=rec.tach_name if use_tach else None,
         channel=args.channel,
         baseline=baseline,
         threshold_db=args.threshold,
         n_std=args.n_std,
     )
+    if auto_tach:
+        result["rpm_source"] += (
+            " - tach column recognised by name (no --rpm or --tach-channel given)"
+        )
     print(format_summary(result))
     if args.json is not None:
         with open(args.json, "w", encoding="utf-8") as fh:
