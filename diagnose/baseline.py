@@ -45,6 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from diagnose._validate import positive_number
 from diagnose.spectral import amplitude_spectrum
 from diagnose.tsa import _refine_speed
 
@@ -248,7 +249,7 @@ def physics_score(
         raise ValueError("x must have at least 2 samples along its last axis")
     if not np.all(np.isfinite(x)):
         raise ValueError("x contains NaN or infinite values")
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "fs")
     _check_teeth(z_pinion, z_gear)
     n_envelope_lines = int(n_envelope_lines)
     if n_envelope_lines < 1:
@@ -508,7 +509,7 @@ class PhysicsDetector(BaseEstimator):
 
     def _evidence(self, X: NDArray[np.float64]) -> PhysicsScore:
         signals, rpm = split_speed_column(X, self.rpm)
-        fs = _check_fs(self.fs)
+        fs = positive_number(self.fs, "fs")
         pinion_hz = _refine_rows(
             signals, fs, rpm / 60.0, self.z_pinion, self.speed_tolerance
         )
@@ -533,14 +534,6 @@ def _check_teeth(z_pinion: int, z_gear: int) -> None:
     for name, z in (("z_pinion", z_pinion), ("z_gear", z_gear)):
         if isinstance(z, bool) or not isinstance(z, (int, np.integer)) or z < 1:
             raise ValueError(f"{name} must be a positive integer, got {z!r}")
-
-
-def _check_fs(fs: float) -> float:
-    if isinstance(fs, bool) or not isinstance(fs, (int, float, np.number)):
-        raise ValueError(f"fs must be a positive number [Hz], got {fs!r}")
-    if not (np.isfinite(fs) and fs > 0):
-        raise ValueError(f"fs must be a positive number [Hz], got {fs!r}")
-    return float(fs)
 
 
 def _line_power_spectrum(

@@ -59,9 +59,9 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from diagnose._validate import positive_number
 from diagnose.baseline import (
     SHAFTS,
-    _check_fs,
     _check_teeth,
     _refine_rows,
     physics_score,
@@ -133,7 +133,7 @@ def gear_features(
         a constant signal are 0; TSA features of a shaft with less than one
         revolution in the record are NaN.
     """
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "fs")
     _check_teeth(z_pinion, z_gear)
     x = np.atleast_2d(np.asarray(x, dtype=np.float64))
     if x.ndim != 2:
@@ -290,7 +290,7 @@ class GearFeatures(TransformerMixin, BaseEstimator):
         return np.asarray(FEATURE_NAMES, dtype=object)
 
     def _check_params(self) -> None:
-        _check_fs(self.fs)
+        positive_number(self.fs, "fs")
         _check_teeth(self.z_pinion, self.z_gear)
         tol = self.speed_tolerance
         if isinstance(tol, bool) or not isinstance(tol, (int, float, np.number)):

@@ -53,8 +53,8 @@ import scipy.ndimage
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from diagnose._validate import positive_number
 from diagnose.spectral import (
-    _check_fs,
     envelope_autocorrelation,
     envelope_spectrum,
     fast_kurtogram,
@@ -226,6 +226,7 @@ def _envelope_method(
     h_eff = max(1, min(n_harm, int((freq.size - 1) // k_hi)))
     cand = np.arange(k_lo, k_hi + 1)
     score = _lag_comb(snr, cand, h_eff)
+
     def comb(f: float) -> float:
         k = int(np.clip(round(f / df) - k_lo, 0, cand.size - 1))
         return float(score[k])
@@ -418,7 +419,7 @@ def estimate_fault_frequency(
         raise ValueError(f"x must be one signal of shape (n,), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError("x contains NaN or infinite values")
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "fs")
     if not (0 < fmin < fmax < fs / 2):
         raise ValueError(f"need 0 < fmin < fmax < fs/2, got fmin={fmin}, fmax={fmax}")
     if not (isinstance(n_harmonics, int | np.integer) and n_harmonics >= 1):

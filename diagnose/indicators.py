@@ -36,13 +36,13 @@ References
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from diagnose._validate import positive_number, signal_array
 from diagnose.tsa import (
     difference_signal,
     mesh_band_signal,
@@ -76,15 +76,6 @@ __all__ = [
 
 #: Moment ratios :math:`\mu_k / \mu_2^{k/2}` of a Gaussian, k = 4, 6, 8.
 GAUSSIAN_MOMENT_RATIOS = {4: 3.0, 6: 15.0, 8: 105.0}
-
-
-def _signal(x: ArrayLike, name: str = "x", min_len: int = 4) -> NDArray[np.float64]:
-    arr = np.asarray(x, dtype=np.float64)
-    if arr.ndim == 0 or arr.shape[-1] < min_len:
-        raise ValueError(f"{name} needs at least {min_len} samples along the last axis")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return arr
 
 
 def _central_moment(x: NDArray[np.float64], k: int) -> NDArray[np.float64]:
@@ -132,7 +123,7 @@ def rms(x: ArrayLike) -> NDArray[np.float64] | float:
     float or ndarray, shape (...)
         RMS [unit].
     """
-    arr = _signal(x, min_len=1)
+    arr = signal_array(x, min_len=1)
     return _scalar(np.sqrt(np.mean(arr**2, axis=-1)))
 
 
@@ -156,7 +147,7 @@ def kurtosis(x: ArrayLike, *, excess: bool = False) -> NDArray[np.float64] | flo
     >>> round(kurtosis([1.0, -1.0, 1.0, -1.0]), 12)  # a square wave
     1.0
     """
-    return _scalar(_moment_ratio(_signal(x), 4, excess))
+    return _scalar(_moment_ratio(signal_array(x, min_len=4), 4, excess))
 
 
 def crest_factor(x: ArrayLike) -> NDArray[np.float64] | float:
@@ -172,7 +163,7 @@ def crest_factor(x: ArrayLike) -> NDArray[np.float64] | float:
     float or ndarray, shape (...)
         Crest factor [-]; NaN for an all-zero signal.
     """
-    arr = _signal(x, min_len=1)
+    arr = signal_array(x, min_len=1)
     return _scalar(
         _ratio(np.max(np.abs(arr), axis=-1), np.sqrt(np.mean(arr**2, axis=-1)))
     )
@@ -193,7 +184,9 @@ def fm4(difference: ArrayLike, *, excess: bool = False) -> NDArray[np.float64] |
     float or ndarray, shape (...)
         FM4 [-]; 3 for Gaussian :math:`d` [1]_.
     """
-    return _scalar(_moment_ratio(_signal(difference, "difference"), 4, excess))
+    return _scalar(
+        _moment_ratio(signal_array(difference, name="difference", min_len=4), 4, excess)
+    )
 
 
 def m6a(difference: ArrayLike, *, excess: bool = False) -> NDArray[np.float64] | float:
@@ -211,7 +204,9 @@ def m6a(difference: ArrayLike, *, excess: bool = False) -> NDArray[np.float64] |
     float or ndarray, shape (...)
         M6A [-]; 15 for Gaussian :math:`d` [1]_.
     """
-    return _scalar(_moment_ratio(_signal(difference, "difference"), 6, excess))
+    return _scalar(
+        _moment_ratio(signal_array(difference, name="difference", min_len=4), 6, excess)
+    )
 
 
 def m8a(difference: ArrayLike, *, excess: bool = False) -> NDArray[np.float64] | float:
@@ -229,7 +224,9 @@ def m8a(difference: ArrayLike, *, excess: bool = False) -> NDArray[np.float64] |
     float or ndarray, shape (...)
         M8A [-]; 105 for Gaussian :math:`d` [1]_.
     """
-    return _scalar(_moment_ratio(_signal(difference, "difference"), 8, excess))
+    return _scalar(
+        _moment_ratio(signal_array(difference, name="difference", min_len=4), 8, excess)
+    )
 
 
 # --------------------------------------------------------------------------
@@ -249,7 +246,7 @@ def baseline_variance(records: ArrayLike) -> float:
     float
         Baseline variance [unit^2].
     """
-    arr = _signal(records, "records")
+    arr = signal_array(records, name="records", min_len=4)
     return float(np.mean(_central_moment(arr.reshape(-1, arr.shape[-1]), 2)))
 
 
@@ -285,20 +282,9 @@ def na4(residuals: ArrayLike, *, excess: bool = False) -> NDArray[np.float64]:
         variance keeps the denominator lagging, so NA4 keeps rising with
         damage [3]_. The first value is the kurtosis of the first residual.
     """
-    return _history_normalised(_signal(residuals, "residuals"), 4, excess)
-
-
-def _check_baseline(value: float) -> float:
-    name = "baseline_variance"
-    if np.ndim(value) != 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return v
+    return _history_normalised(
+        signal_array(residuals, name="residuals", min_len=4), 4, excess
+    )
 
 
 def na4_star(
@@ -323,8 +309,12 @@ def na4_star(
     float or ndarray, shape (...)
         NA4* [-]; 3 for a Gaussian residual with the baseline variance.
     """
-    v = _check_baseline(baseline_variance)
-    return _scalar(_moment_ratio(_signal(residual, "residual"), 4, excess, variance=v))
+    v = positive_number(baseline_variance, "baseline_variance")
+    return _scalar(
+        _moment_ratio(
+            signal_array(residual, name="residual", min_len=4), 4, excess, variance=v
+        )
+    )
 
 
 def fm4_star(
@@ -348,9 +338,14 @@ def fm4_star(
     float or ndarray, shape (...)
         FM4* [-].
     """
-    v = _check_baseline(baseline_variance)
+    v = positive_number(baseline_variance, "baseline_variance")
     return _scalar(
-        _moment_ratio(_signal(difference, "difference"), 4, excess, variance=v)
+        _moment_ratio(
+            signal_array(difference, name="difference", min_len=4),
+            4,
+            excess,
+            variance=v,
+        )
     )
 
 
@@ -375,9 +370,14 @@ def m6a_star(
     float or ndarray, shape (...)
         M6A* [-].
     """
-    v = _check_baseline(baseline_variance)
+    v = positive_number(baseline_variance, "baseline_variance")
     return _scalar(
-        _moment_ratio(_signal(difference, "difference"), 6, excess, variance=v)
+        _moment_ratio(
+            signal_array(difference, name="difference", min_len=4),
+            6,
+            excess,
+            variance=v,
+        )
     )
 
 
@@ -412,10 +412,10 @@ def nb4(
     ndarray, shape (..., M)
         NB4 after each record [-].
     """
-    b = _signal(band_signals, "band_signals")
+    b = signal_array(band_signals, name="band_signals", min_len=4)
     s = np.abs(scipy.signal.hilbert(b, axis=-1))
     if baseline_variance is not None:
-        v = _check_baseline(baseline_variance)
+        v = positive_number(baseline_variance, "baseline_variance")
         s2 = s if s.ndim >= 2 else s[np.newaxis]
         return _moment_ratio(s2, 4, excess, variance=v)
     return _history_normalised(s, 4, excess)
@@ -442,8 +442,8 @@ def energy_ratio(
     float or ndarray, shape (...)
         ER [-].
     """
-    d = _signal(difference, "difference", 1)
-    r = _signal(regular, "regular", 1)
+    d = signal_array(difference, name="difference", min_len=1)
+    r = signal_array(regular, name="regular", min_len=1)
     return _scalar(
         _ratio(np.sqrt(np.mean(d**2, axis=-1)), np.sqrt(np.mean(r**2, axis=-1)))
     )
@@ -465,7 +465,7 @@ def energy_operator(x: ArrayLike, *, periodic: bool = False) -> NDArray[np.float
     ndarray, shape (..., n) or (..., n - 2)
         Energy operator [unit^2].
     """
-    arr = _signal(x, min_len=3)
+    arr = signal_array(x, min_len=3)
     if periodic:
         out: NDArray[np.float64] = arr**2 - np.roll(arr, 1, axis=-1) * np.roll(
             arr, -1, axis=-1
@@ -535,7 +535,7 @@ def fm0(
     float or ndarray, shape (...)
         FM0 [-] [1]_; 2 for a pure mesh sinusoid.
     """
-    x = _signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     z = _check_teeth(n_teeth, x.shape[-1])
     amp = _order_amplitudes(x)
     # harmonics strictly below the Nyquist order n/2: k z <= (n - 1) // 2
@@ -570,7 +570,7 @@ def sideband_index(
     float or ndarray, shape (...)
         SI [unit] [5]_.
     """
-    x = _signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     c = _mesh_order(n_teeth, harmonic, x.shape[-1], 1)
     amp = _order_amplitudes(x)
     return _scalar(0.5 * (amp[..., c - 1] + amp[..., c + 1]))
@@ -595,7 +595,7 @@ def sideband_level_factor(
     float or ndarray, shape (...)
         SLF [-] [5]_; :math:`\sigma_x` is the TSA's standard deviation.
     """
-    x = _signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     c = _mesh_order(n_teeth, harmonic, x.shape[-1], 1)
     amp = _order_amplitudes(x)
     return _scalar(_ratio(amp[..., c - 1] + amp[..., c + 1], np.std(x, axis=-1)))
@@ -641,7 +641,7 @@ def sideband_energy_ratio(
     ndarray, shape (..., len(harmonics))
         SER of each harmonic [-]; NaN where the mesh line is zero.
     """
-    x = _signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     if not (isinstance(n_sidebands, int | np.integer) and n_sidebands >= 1):
         raise ValueError(f"n_sidebands must be an integer >= 1, got {n_sidebands!r}")
     amp = _order_amplitudes(x)
@@ -731,7 +731,7 @@ def gear_indicators(
     dict of str to float
         The indicators above, in that order.
     """
-    x = _signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     if x.ndim != 1:
         raise ValueError(f"gear_indicators takes one TSA of shape (n,), got {x.shape}")
     if remove_mean:

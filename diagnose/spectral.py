@@ -45,6 +45,8 @@ import scipy.signal
 import scipy.stats
 from numpy.typing import ArrayLike, NDArray
 
+from diagnose._validate import positive_number, signal_array
+
 __all__ = [
     "Kurtogram",
     "amplitude_spectrum",
@@ -66,34 +68,6 @@ WindowSpec = str | tuple[str | float, ...]
 # --------------------------------------------------------------------------
 # validation helpers
 # --------------------------------------------------------------------------
-def _as_signal(
-    x: ArrayLike, *, name: str = "x", min_len: int = 2
-) -> NDArray[np.float64]:
-    arr = np.asarray(x, dtype=np.float64)
-    if arr.ndim == 0:
-        raise ValueError(f"{name} must be an array with samples along the last axis")
-    if arr.shape[-1] < min_len:
-        raise ValueError(
-            f"{name} needs at least {min_len} samples along the last axis, "
-            f"got {arr.shape[-1]}"
-        )
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return arr
-
-
-def _check_fs(value: float, *, name: str = "fs") -> float:
-    if np.ndim(value) != 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return v
-
-
 def _check_band(band: Sequence[float] | None, fs: float) -> tuple[float, float] | None:
     if band is None:
         return None
@@ -156,8 +130,8 @@ def amplitude_spectrum(
     >>> round(float(a[50]), 12)
     3.0
     """
-    fs = _check_fs(fs)
-    arr = _as_signal(x)
+    fs = positive_number(fs, "fs")
+    arr = signal_array(x)
     n = arr.shape[-1]
     w = _get_window(window, n)
     spec = np.fft.rfft(arr * w, axis=-1)
@@ -206,8 +180,8 @@ def welch_psd(
         Power spectral density [unit^2/Hz]; its integral over frequency is
         the signal's variance.
     """
-    fs = _check_fs(fs)
-    arr = _as_signal(x)
+    fs = positive_number(fs, "fs")
+    arr = signal_array(x)
     n = arr.shape[-1]
     if nperseg is None:
         nperseg = min(n, 4096)
@@ -251,7 +225,7 @@ def order_spectrum(
         Amplitude [unit of x], scaled as in :func:`amplitude_spectrum`.
     """
     return amplitude_spectrum(
-        x_angle, _check_fs(samples_per_rev, name="samples_per_rev"), window=window
+        x_angle, positive_number(samples_per_rev, "samples_per_rev"), window=window
     )
 
 
@@ -433,9 +407,9 @@ def mesh_harmonics(
     """
     freq_a = np.asarray(freq, dtype=np.float64)
     amp_a = np.asarray(amp, dtype=np.float64)
-    mesh_hz = _check_fs(mesh_hz, name="mesh_hz")
+    mesh_hz = positive_number(mesh_hz, "mesh_hz")
     if shaft_hz is not None:
-        shaft_hz = _check_fs(shaft_hz, name="shaft_hz")
+        shaft_hz = positive_number(shaft_hz, "shaft_hz")
     if freq_a.ndim != 1 or amp_a.shape != freq_a.shape:
         raise ValueError(
             "freq and amp must be 1-D of equal length, "
@@ -517,8 +491,8 @@ def sidebands(
     """
     freq_a = np.asarray(freq, dtype=np.float64)
     amp_a = np.asarray(amp, dtype=np.float64)
-    mesh_hz = _check_fs(mesh_hz, name="mesh_hz")
-    shaft_hz = _check_fs(shaft_hz, name="shaft_hz")
+    mesh_hz = positive_number(mesh_hz, "mesh_hz")
+    shaft_hz = positive_number(shaft_hz, "shaft_hz")
     if freq_a.ndim != 1 or amp_a.shape != freq_a.shape:
         raise ValueError(
             "freq and amp must be 1-D of equal length, "
@@ -628,8 +602,8 @@ def envelope(
     env : ndarray, shape (..., n_samples)
         Envelope [unit] (or squared envelope [unit^2]).
     """
-    fs = _check_fs(fs)
-    arr = _as_signal(x)
+    fs = positive_number(fs, "fs")
+    arr = signal_array(x)
     b = _check_band(band, fs)
     if not (isinstance(filter_order, int | np.integer) and filter_order >= 1):
         raise ValueError(f"filter_order must be an integer >= 1, got {filter_order!r}")
@@ -706,7 +680,7 @@ def envelope_autocorrelation(
         with zero padding (:func:`scipy.signal.fftconvolve`), so it is
         linear, not circular.
     """
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "fs")
     env = envelope(x, fs, band=band, squared=squared, filter_order=filter_order)
     e = env - env.mean(axis=-1, keepdims=True)
     n = e.shape[-1]
@@ -745,8 +719,8 @@ def real_cepstrum(
         Real cepstrum [-] (natural log). Bins with zero magnitude are
         floored at ``1e-12`` times the spectrum's maximum.
     """
-    fs = _check_fs(fs)
-    arr = _as_signal(x, min_len=4)
+    fs = positive_number(fs, "fs")
+    arr = signal_array(x, min_len=4)
     n = arr.shape[-1]
     w = _get_window(window, n)
     mag = np.abs(np.fft.rfft(arr * w, axis=-1))
@@ -913,8 +887,8 @@ def fast_kurtogram(
     >>> bool(kg.significant)
     False
     """
-    fs = _check_fs(fs)
-    arr = _as_signal(x, min_len=64)
+    fs = positive_number(fs, "fs")
+    arr = signal_array(x, min_len=64)
     if arr.ndim != 1:
         raise ValueError(
             f"fast_kurtogram takes one signal of shape (n,), got {arr.shape}"

@@ -46,6 +46,7 @@ import scipy.ndimage
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from diagnose._validate import positive_number, signal_array
 from diagnose.spectral import amplitude_spectrum, spectral_peak
 
 __all__ = [
@@ -60,27 +61,6 @@ __all__ = [
     "tach_pulse_times",
     "tsa",
 ]
-
-
-def _check_positive(value: float, name: str) -> float:
-    if np.ndim(value) != 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return v
-
-
-def _as_signal(x: ArrayLike, name: str = "x") -> NDArray[np.float64]:
-    arr = np.asarray(x, dtype=np.float64)
-    if arr.ndim == 0 or arr.shape[-1] < 4:
-        raise ValueError(f"{name} needs at least 4 samples along the last axis")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return arr
 
 
 def speed_ratio(teeth_reference: int, teeth_study: int) -> float:
@@ -159,7 +139,7 @@ def tach_pulse_times(
         Start time of each detected revolution [s], measured from the first
         sample (t = 0).
     """
-    fs = _check_positive(fs, "fs")
+    fs = positive_number(fs, "fs")
     x = np.asarray(tach, dtype=np.float64)
     if x.ndim != 1 or x.size < 4:
         raise ValueError(
@@ -386,13 +366,13 @@ def angular_resample(
     samples_per_rev : int
         The samples per revolution used.
     """
-    fs = _check_positive(fs, "fs")
-    arr = _as_signal(x)
-    ratio = _check_positive(speed_ratio, "speed_ratio")
+    fs = positive_number(fs, "fs")
+    arr = signal_array(x, min_len=4)
+    ratio = positive_number(speed_ratio, "speed_ratio")
     if (pulse_times is None) == (rpm is None):
         raise ValueError("give exactly one of pulse_times and rpm")
     if rpm is not None:
-        rpm = _check_positive(rpm, "rpm")
+        rpm = positive_number(rpm, "rpm")
     n = arr.shape[-1]
     knots_rev, knots_t = _revolution_clock(n, fs, pulse_times, rpm, ratio)
     if knots_rev.size >= 4:
@@ -491,8 +471,8 @@ def refine_speed(
         (n_samples * harmonic * n_teeth)`` times the interpolation error (a
         few percent of a bin for a clean line).
     """
-    fs = _check_positive(fs, "fs")
-    nominal_rpm = _check_positive(nominal_rpm, "nominal_rpm")
+    fs = positive_number(fs, "fs")
+    nominal_rpm = positive_number(nominal_rpm, "nominal_rpm")
     if not (isinstance(n_teeth, int | np.integer) and n_teeth >= 1):
         raise ValueError(f"n_teeth must be an integer >= 1, got {n_teeth!r}")
     if not (isinstance(harmonic, int | np.integer) and harmonic >= 1):
@@ -505,7 +485,7 @@ def refine_speed(
             f"nominal mesh harmonic {f_nom:.6g} Hz is above Nyquist {fs / 2:.6g} Hz"
         )
     rpm, snr_db, threshold_db = _refine_speed(
-        _as_signal(x),
+        signal_array(x, min_len=4),
         fs,
         f_nom=f_nom,
         order=harmonic * n_teeth,
@@ -611,7 +591,7 @@ def tsa(
         The average, the samples per revolution, the count of revolutions
         averaged and the mean speed of the shaft under study.
     """
-    fs = _check_positive(fs, "fs")
+    fs = positive_number(fs, "fs")
     given = sum(v is not None for v in (pulse_times, rpm, nominal_rpm))
     if given != 1:
         raise ValueError("give exactly one of pulse_times, rpm and nominal_rpm")
@@ -748,7 +728,7 @@ def regular_signal(
     regular : ndarray, shape (..., samples_per_rev)
         Regular signal [unit].
     """
-    x = _as_signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     mask = _order_mask(
         x.shape[-1],
         _mesh_orders(n_teeth),
@@ -782,7 +762,7 @@ def residual_signal(
     residual : ndarray, shape (..., samples_per_rev)
         ``tsa_signal - regular_signal(..., n_sidebands=0)`` [unit].
     """
-    x = _as_signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     return x - regular_signal(
         x,
         n_teeth=n_teeth,
@@ -819,7 +799,7 @@ def difference_signal(
     difference : ndarray, shape (..., samples_per_rev)
         Difference signal [unit].
     """
-    x = _as_signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     return x - regular_signal(
         x,
         n_teeth=n_teeth,
@@ -859,7 +839,7 @@ def mesh_band_signal(
     b : ndarray, shape (..., samples_per_rev)
         Band-passed signal [unit].
     """
-    x = _as_signal(tsa_signal, "tsa_signal")
+    x = signal_array(tsa_signal, name="tsa_signal", min_len=4)
     (z,) = _mesh_orders(n_teeth)
     n = x.shape[-1]
     n_orders = n // 2 + 1

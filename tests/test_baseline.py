@@ -138,7 +138,7 @@ def test_localized_fault_raises_its_own_shaft_score(rng):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"fs": 0.0}, "fs must be a positive number"),
+        ({"fs": 0.0}, "fs must be a finite number > 0"),
         ({"n_sidebands": 0}, "n_sidebands must be >= 1"),
         ({"n_envelope_lines": 0}, "n_envelope_lines must be >= 1"),
         ({"n_harmonics": 0}, "n_harmonics must be >= 1"),
