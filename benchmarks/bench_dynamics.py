@@ -3,10 +3,11 @@
 Run: ``python benchmarks/bench_dynamics.py [--duration 2] [--ivp-duration 0.05]``.
 
 Case: the paper's pair with the Table 1 spall at 600 rpm, output 10 kHz, default
-model (fractal backlash, Xu friction, TE) and default step (ω_max h = 0.35, the
+model (fractal backlash, Xu friction, TE) and default step (ω_max h ≤ 0.35, the
 accuracy study in tests/test_integrate.py: relative L2 error 6e-4 vs DOP853).
 
-Reports, each as the best of ``--repeat`` runs (the machine may be shared):
+Reports, each as the median of ``--repeat`` runs in CPU time of this process
+(``time.process_time``: the machine may be shared; numba runs on one thread):
 * kernel: simulated seconds per wall-clock second of the compiled RK4 loop alone;
 * simulate: the same for the whole ``synth.simulate`` call (tables, kernel,
   anti-aliasing decimation to 10 kHz, Response);
@@ -19,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
@@ -30,13 +32,13 @@ from synth.dynamics import build_model, run_model, simulate
 from synth.params import GearPair, Spall
 
 
-def best(fn, repeat):
+def median_cpu(fn, repeat):
     times = []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+        times.append(time.process_time() - t)
+    return statistics.median(times)
 
 
 def main() -> None:
@@ -51,16 +53,16 @@ def main() -> None:
     kw = dict(speed_rpm=600.0, duration=args.duration, fs=10_000.0)
     model = build_model(pair, spall, **kw)
     run_model(model)  # compile / load the cache
-    t_kernel = best(lambda: run_model(model), args.repeat)
+    t_kernel = median_cpu(lambda: run_model(model), args.repeat)
     simulated = model.n_steps * model.step
     simulate(pair, spall, **kw)
-    t_sim = best(lambda: simulate(pair, spall, **kw), args.repeat)
+    t_sim = median_cpu(lambda: simulate(pair, spall, **kw), args.repeat)
 
     m_ivp = build_model(
         pair, spall, speed_rpm=600.0, duration=args.ivp_duration, fs=10_000.0
     )
     scale = np.r_[1e-4, 1e-4, np.full(4, 1e-5), 1e-1, 1e-1, np.full(4, 1e-2)]
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     sol = solve_ivp(
         m_ivp.rhs,
         (0.0, args.ivp_duration),
@@ -69,7 +71,7 @@ def main() -> None:
         rtol=1e-6,
         atol=1e-6 * scale,
     )
-    t_ivp = time.perf_counter() - t0
+    t_ivp = time.process_time() - t0
     rate_kernel = simulated / t_kernel
     rate_sim = args.duration / t_sim
     rate_ivp = args.ivp_duration / t_ivp

@@ -58,6 +58,7 @@ from synth.excitation import (
     ManufacturingErrors,
     TransmissionError,
     fractal_backlash,
+    fractal_backlash_uniform,
     hertz_pressure,
     sliding_kinematics,
     xu_friction_coefficient,
@@ -1036,10 +1037,19 @@ def build_model(
         input_torque=t_in,
     )
     if backlash.enabled and any(backlash.roughness):
-        t_half = t0 + 0.5 * h * np.arange(2 * n_steps + 1)
-        btab = fractal_backlash(
-            z_p * tmp.prescribed(t_half)[0], backlash, n_terms=wm_terms
-        )
+        if prof == 0.0:  # uniform mesh angle z_p w0 (t0 + j h/2)
+            btab = fractal_backlash_uniform(
+                z_p * w0 * t0,
+                z_p * w0 * 0.5 * h,
+                2 * n_steps + 1,
+                backlash,
+                n_terms=wm_terms,
+            )
+        else:
+            t_half = t0 + 0.5 * h * np.arange(2 * n_steps + 1)
+            btab = fractal_backlash(
+                z_p * tmp.prescribed(t_half)[0], backlash, n_terms=wm_terms
+            )
     else:
         btab = np.array([backlash.half_gap if backlash.enabled else 0.0])
 
@@ -1321,6 +1331,12 @@ def _run_kernel(model: DynamicModel, record_from: int) -> NDArray[np.float64]:
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _decimation_taps(q: int) -> NDArray[np.float64]:
+    """Return the anti-aliasing FIR of ``scipy.signal.resample_poly(x, 1, q)``."""
+    return scipy.signal.firwin(2 * 10 * q + 1, 1.0 / q, window=("kaiser", 5.0))
+
+
 def simulate(
     pair: GearPair,
     spall: Spall | None = None,
@@ -1430,9 +1446,16 @@ def simulate(
     out = _run_kernel(model, record_from=n_settle)
     n_out = round(duration * fs)
     if resample and q > 1:
-        dec = scipy.signal.resample_poly(np.ascontiguousarray(out.T), 1, q, axis=1)
+        # = scipy.signal.resample_poly(out, 1, q, axis=0)[m : m + n_out] (its Kaiser
+        # FIR), computing only the kept rows, whose windows lie inside the margin
+        taps = _decimation_taps(q).copy()
         m = n_margin // q
-        out = dec[:, m : m + n_out].T
+        half = (taps.size - 1) // 2
+        if m * q >= half and (m + n_out - 1) * q + half < out.shape[0]:
+            out = _k.fir_decimate(out, taps, q, m, n_out)
+        else:
+            dec = scipy.signal.resample_poly(np.ascontiguousarray(out.T), 1, q, axis=1)
+            out = dec[:, m : m + n_out].T
         rate = fs
     elif resample:
         out = out[n_margin : n_margin + n_out]

@@ -38,8 +38,10 @@ import functools
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from synth.params import GearPair
@@ -51,8 +53,10 @@ __all__ = [
     "ManufacturingErrors",
     "TransmissionError",
     "fractal_backlash",
+    "fractal_backlash_uniform",
     "hertz_pressure",
     "roughness_normaliser",
+    "roughness_normaliser_direct",
     "sliding_kinematics",
     "weierstrass_mandelbrot",
     "xu_friction_coefficient",
@@ -128,7 +132,97 @@ def weierstrass_mandelbrot(
     return out
 
 
+_RAC_NODES = 65
+"""Uniform nodes of the R_ac(D) table over 1 ≤ D ≤ 2 (cubic spline between)."""
+
+
+def _rac_grid(scale: float, n_terms: int) -> tuple[int, float]:
+    """Sample count and spacing of the window [0, 2000π] (32 per fastest period)."""
+    top = scale ** (n_terms - 1)
+    n = int(2000 * top * 32) + 1
+    return n, 2000 * math.pi / (n - 1)
+
+
+@njit(cache=True, fastmath=True)
+def _mean_abs_deviation(
+    amps: NDArray[np.float64],
+    rates: NDArray[np.float64],
+    mean: NDArray[np.float64],
+    step: float,
+    n: int,
+) -> NDArray[np.float64]:
+    """Mean over t_j = j step (j < n) of |Σ_k amps[k, d] sin(rates[k] t_j) − mean[d]|.
+
+    All columns d at once; the sines advance by rotation, re-anchored on exact
+    sines every 64 samples (error ~1e-14).
+    """
+    n_k, n_d = amps.shape
+    acc = np.zeros(n_d)
+    cs = np.empty(n_k)
+    sn = np.empty(n_k)
+    rc = np.empty(n_k)
+    rs = np.empty(n_k)
+    w = np.empty(n_d)
+    for k in range(n_k):
+        rc[k] = math.cos(rates[k] * step)
+        rs[k] = math.sin(rates[k] * step)
+    for j in range(n):
+        if j % 64 == 0:
+            for k in range(n_k):
+                cs[k] = math.cos(rates[k] * (j * step))
+                sn[k] = math.sin(rates[k] * (j * step))
+        for d in range(n_d):
+            w[d] = -mean[d]
+        for k in range(n_k):
+            sk = sn[k]
+            for d in range(n_d):
+                w[d] += amps[k, d] * sk
+            c, s = cs[k], sn[k]
+            cs[k] = c * rc[k] - s * rs[k]
+            sn[k] = s * rc[k] + c * rs[k]
+        for d in range(n_d):
+            acc[d] += abs(w[d])
+    return acc / n
+
+
+def _roughness_normaliser_batch(
+    dimensions: NDArray[np.float64], scale: float, n_terms: int
+) -> NDArray[np.float64]:
+    """R_ac(D) at several D, by the definition (same window and samples), at once."""
+    n, step = _rac_grid(scale, n_terms)
+    rates = scale ** np.arange(n_terms, dtype=np.float64)
+    d = np.asarray(dimensions, dtype=np.float64)
+    amps = scale ** ((d[None, :] - 2.0) * np.arange(n_terms)[:, None])  # (K, nD)
+    # closed-form sample mean of sin(j θ_k), j = 0 .. n-1
+    th = rates * step
+    msin = np.sin(n * th / 2) * np.sin((n - 1) * th / 2) / (np.sin(th / 2) * n)
+    mean = msin @ amps
+    return _mean_abs_deviation(np.ascontiguousarray(amps), rates, mean, step, n)
+
+
+def roughness_normaliser_direct(
+    dimension: float, scale: float = 1.5, n_terms: int = 10
+) -> float:
+    r"""Compute :func:`roughness_normaliser` by its definition (slow: the reference).
+
+    Samples the truncated unit series 32 times per period of its fastest term over
+    :math:`[0, 2000\pi]` (0.4 s at K = 10) and returns the mean absolute deviation.
+    """
+    n, _ = _rac_grid(scale, n_terms)
+    t = np.linspace(0.0, 2000 * math.pi, n)
+    w = weierstrass_mandelbrot(t, dimension=dimension, scale=scale, n_terms=n_terms)
+    return float(np.mean(np.abs(w - w.mean())))
+
+
 @functools.lru_cache(maxsize=64)
+def _rac_table(scale: float, n_terms: int) -> Any:
+    from scipy.interpolate import CubicSpline
+
+    nodes = np.linspace(1.0, 2.0, _RAC_NODES)
+    return CubicSpline(nodes, _roughness_normaliser_batch(nodes, scale, n_terms))
+
+
+@functools.lru_cache(maxsize=4096)
 def roughness_normaliser(
     dimension: float, scale: float = 1.5, n_terms: int = 10
 ) -> float:
@@ -151,12 +245,20 @@ def roughness_normaliser(
     A reconstruction (physics.md §5, [EC]): the definition of [3]_ was not available.
     Computed for the *truncated* series actually used, so the ripple's :math:`R_a`
     is the requested one whatever the truncation. Gives 0.799 for D = 1.1, λ = 1.5.
+
+    Evaluated from a table per (λ, K): the definition
+    (:func:`roughness_normaliser_direct`, same window and samples) at 65 uniform
+    nodes 1 ≤ D ≤ 2, all D in one pass (~0.3 s at K = 10, once per process), and a
+    cubic spline between them, within 1e-5 (relative) of the direct value; a new D
+    then costs microseconds.
     """
-    top = scale ** (n_terms - 1)
-    n = int(2000 * top * 32) + 1
-    t = np.linspace(0.0, 2000 * math.pi, n)
-    w = weierstrass_mandelbrot(t, dimension=dimension, scale=scale, n_terms=n_terms)
-    return float(np.mean(np.abs(w - w.mean())))
+    if not 1.0 < dimension < 2.0:
+        raise ValueError(f"fractal dimension must be in (1, 2), got {dimension!r}")
+    if not scale > 1.0:
+        raise ValueError(f"scale coefficient lambda must be > 1, got {scale!r}")
+    if n_terms < 1:
+        raise ValueError(f"n_terms must be >= 1, got {n_terms!r}")
+    return float(_rac_table(float(scale), int(n_terms))(dimension))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -260,6 +362,30 @@ def fractal_backlash(
         if amps[j]:
             out -= amps[j] * np.sin(backlash.scale**j * psi)
     return out
+
+
+def fractal_backlash_uniform(
+    psi0: float, dpsi: float, n: int, backlash: Backlash, *, n_terms: int | None = None
+) -> NDArray[np.float64]:
+    r""":func:`fractal_backlash` at the uniform mesh angles ``psi0 + j dpsi``, j < n.
+
+    The table of a constant speed, by a compiled rotation recurrence (re-anchored
+    every 256 nodes; equal to :func:`fractal_backlash` within ~1e-13 of the ripple
+    amplitude) instead of n sines per term.
+    """
+    from synth.integrate import wm_uniform
+
+    k = backlash.n_terms if n_terms is None else int(n_terms)
+    amps = np.zeros(k)
+    for ra, d in zip(backlash.roughness, backlash.fractal_dimension, strict=True):
+        if ra > 0:
+            amps += (
+                ra
+                / roughness_normaliser(d, backlash.scale, k)
+                * backlash.scale ** ((d - 2.0) * np.arange(k))
+            )
+    rates = backlash.scale ** np.arange(k, dtype=np.float64)
+    return wm_uniform(float(backlash.half_gap), amps, rates, psi0, dpsi, int(n))
 
 
 # --------------------------------------------------------------------------------------

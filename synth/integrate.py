@@ -45,9 +45,11 @@ __all__ = [
     "N_STATE",
     "STATUS_DIVERGED",
     "STATUS_OK",
+    "fir_decimate",
     "rhs",
     "rk4_run",
     "rk4_run_lanes",
+    "wm_uniform",
 ]
 
 N_STATE = 12
@@ -104,33 +106,161 @@ STATUS_DIVERGED = 1
 
 
 @njit(cache=True, inline="always")
-def _prescribed(t: float, par: NDArray[np.float64]) -> tuple[float, float, float]:
-    """Prescribed pinion angle [rad], speed [rad/s], acceleration [rad/s^2] at t."""
-    w0 = par[P_W0]
-    prof = par[P_PROF]
-    if prof == 0.0:
-        return w0 * t, w0, 0.0
-    if prof == 1.0:  # ramp from t = 0 with acceleration P_PA
-        if t <= 0.0:
-            return w0 * t, w0, 0.0
-        a = par[P_PA]
-        return w0 * t + 0.5 * a * t * t, w0 + a * t, a
-    amp = par[P_PA]
-    wf = par[P_PF]
-    s = math.sin(wf * t)
-    c = math.cos(wf * t)
-    return w0 * t + w0 * amp * (1.0 - c) / wf, w0 * (1.0 + amp * s), w0 * amp * wf * c
+def _consts(par: NDArray[np.float64]) -> tuple:  # type: ignore[type-arg]
+    """Loop-invariant scalars of ``par`` (reciprocals precomputed), as tuples."""
+    spexp = par[P_SPEXP] if par[P_PROF] != 0.0 else 0.0
+    mech = (
+        par[P_RBP],
+        par[P_RBG],
+        par[P_CPHI],
+        par[P_SPHI],
+        par[P_IP],
+        1.0 / par[P_IP],
+        1.0 / par[P_IG],
+        1.0 / par[P_MP],
+        1.0 / par[P_MG],
+        par[P_KPX],
+        par[P_KPY],
+        par[P_KGX],
+        par[P_KGY],
+        par[P_CPX],
+        par[P_CPY],
+        par[P_CGX],
+        par[P_CGY],
+        par[P_CM],
+    )
+    drive = (
+        par[P_TIN],
+        par[P_TB],
+        par[P_KC],
+        par[P_CC],
+        par[P_RATIO],
+        par[P_IGFF],
+        par[P_IGR],
+        par[P_W0],
+        par[P_PROF],
+        par[P_PA],
+        par[P_PF],
+    )
+    tabs = (
+        par[P_INVDP],
+        par[P_NP],
+        1.0 / par[P_NP],
+        par[P_INVDG],
+        par[P_NG],
+        1.0 / par[P_NG],
+        par[P_GAP],
+        par[P_DAMPGAP],
+        spexp,
+    )
+    return mech, drive, tabs
 
 
 @njit(cache=True, inline="always")
-def _lookup(
-    tab: NDArray[np.float64], theta: float, invd: float, n: int, col: int
-) -> float:
+def _interp_index(theta: float, invd: float, n: float, inv_n: float) -> tuple:  # type: ignore[type-arg]
+    """Row and fraction of a periodic uniform table (float modulo, no integer div)."""
     pos = theta * invd
+    pos -= n * math.floor(pos * inv_n)
     fi = math.floor(pos)
-    frac = pos - fi
-    i = int(fi) % n
-    return tab[i, col] + frac * (tab[i + 1, col] - tab[i, col])
+    i = int(fi)
+    if i >= n:
+        i = 0
+    return i, pos - fi
+
+
+@njit(cache=True, inline="always")
+def _rhs_s(
+    t: float,
+    q: tuple,  # type: ignore[type-arg]
+    v: tuple,  # type: ignore[type-arg]
+    b: float,
+    c: tuple,  # type: ignore[type-arg]
+    ptab: NDArray[np.float64],
+    gtab: NDArray[np.float64],
+) -> tuple:  # type: ignore[type-arg]
+    """Scalar right-hand side: accelerations (6-tuple), F_d, F_f, δ, k, T_a.
+
+    ``q``, ``v``: displacements and velocities (6-tuples); ``c``: :func:`_consts`.
+    Everything stays in registers once inlined into the RK4 loop.
+    """
+    mech, drive, tabs = c
+    rbp, rbg, cphi, sphi, ip, inv_ip, inv_ig, inv_mp, inv_mg = mech[:9]
+    kpx, kpy, kgx, kgy, cpx, cpy, cgx, cgy, cm = mech[9:]
+    tin, tb, kc, cc, ratio, igff, igr, w0, prof, pa, pf = drive
+    invdp, n_p, inv_np, invdg, n_g, inv_ng, gap, dampgap, spexp = tabs
+    # prescribed pinion rotation
+    if prof == 0.0:
+        th0, w, alpha = w0 * t, w0, 0.0
+    elif prof == 1.0:  # ramp from t = 0 with acceleration P_PA
+        if t <= 0.0:
+            th0, w, alpha = w0 * t, w0, 0.0
+        else:
+            th0, w, alpha = w0 * t + 0.5 * pa * t * t, w0 + pa * t, pa
+    else:
+        s = math.sin(pf * t)
+        co = math.cos(pf * t)
+        th0 = w0 * t + w0 * pa * (1.0 - co) / pf
+        w = w0 * (1.0 + pa * s)
+        alpha = w0 * pa * pf * co
+    theta_p = th0 + q[0]
+    theta_g = ratio * th0 + q[1]
+    wp = w + v[0]
+    wg = ratio * w + v[1]
+    # pinion table: one index for all columns
+    i, fr = _interp_index(theta_p, invdp, n_p, inv_np)
+    r0 = ptab[i]
+    r1 = ptab[i + 1]
+    k = r0[T_K] + fr * (r1[T_K] - r0[T_K])
+    ffr = r0[T_FF] + fr * (r1[T_FF] - r0[T_FF])
+    fmp = r0[T_FMP] + fr * (r1[T_FMP] - r0[T_FMP])
+    fmg = r0[T_FMG] + fr * (r1[T_FMG] - r0[T_FMG])
+    ep = r0[T_EP] + fr * (r1[T_EP] - r0[T_EP])
+    dep = r0[T_DEP] + fr * (r1[T_DEP] - r0[T_DEP])
+    if n_g > 1.0:
+        j, fg = _interp_index(theta_g, invdg, n_g, inv_ng)
+        eg = gtab[j, 0] + fg * (gtab[j + 1, 0] - gtab[j, 0])
+        deg = gtab[j, 1] + fg * (gtab[j + 1, 1] - gtab[j, 1])
+    else:
+        eg = 0.0
+        deg = 0.0
+    # Eq. 25 and its rate (the prescribed rotations cancel: r_bp Θ_p = r_bg Θ_g)
+    delta = rbp * q[0] - rbg * q[1] + (q[2] - q[3]) * cphi + (q[4] - q[5]) * sphi
+    delta = delta - ep - eg
+    ddelta = rbp * v[0] - rbg * v[1] + (v[2] - v[3]) * cphi + (v[4] - v[5]) * sphi
+    ddelta = ddelta - dep * wp - deg * wg
+    # Eqs. 26-27: gap function and mesh force
+    contact = 1.0
+    if gap != 0.0:
+        if delta > b:
+            f = delta - b
+        elif delta < -b:
+            f = delta + b
+        else:
+            f = 0.0
+            contact = 0.0
+    else:
+        f = delta
+    fd = k * f + cm * ddelta if (contact != 0.0 or dampgap != 0.0) else 0.0
+    # Eqs. 29-32: friction per pair, tabulated per unit normal load
+    normal = abs(fd) * contact
+    if spexp != 0.0:
+        normal *= (w / w0) ** spexp
+    ff = normal * ffr
+    mp = normal * fmp
+    mg = normal * fmg
+    # drive: feed-forward torque + tracking of the prescribed angle
+    td = tin + igff * alpha - kc * q[0] - cc * v[0]
+    fx = fd * cphi + ff * sphi
+    fy = fd * sphi - ff * cphi
+    acc = (
+        (td - ip * alpha - fd * rbp - mp) * inv_ip,
+        (-tb - igr * alpha + fd * rbg + mg) * inv_ig,
+        (-fx - cpx * v[2] - kpx * q[2]) * inv_mp,
+        (fx - cgx * v[3] - kgx * q[3]) * inv_mg,
+        (-fy - cpy * v[4] - kpy * q[4]) * inv_mp,
+        (fy - cgy * v[5] - kgy * q[5]) * inv_mg,
+    )
+    return acc, fd, ff, delta, k, td
 
 
 @njit(cache=True, inline="always")
@@ -145,6 +275,8 @@ def rhs(
     aux: NDArray[np.float64],
 ) -> None:
     r"""Right-hand side of Eq. 34 (in vibration coordinates) at time t; writes ``dy``.
+
+    The array form of the scalar kernel the RK4 loops inline.
 
     Parameters
     ----------
@@ -162,95 +294,12 @@ def rhs(
         Output: mesh force F_d [N], friction force F_f [N], δ [m], k [N/m], drive
         torque [N m].
     """
-    th0, w, alpha = _prescribed(t, par)
-    ratio = par[P_RATIO]
-    theta_p = th0 + y[0]
-    theta_g = ratio * th0 + y[1]
-    wp = w + y[6]
-    wg = ratio * w + y[7]
-    # pinion table: one index for all columns (float modulo: no integer division)
-    n_p = par[P_NP]
-    pos = theta_p * par[P_INVDP]
-    pos -= n_p * math.floor(pos * (1.0 / n_p))
-    fi = math.floor(pos)
-    fr = pos - fi
-    i = int(fi)
-    if i >= n_p:
-        i = 0
-    k = ptab[i, T_K] + fr * (ptab[i + 1, T_K] - ptab[i, T_K])
-    ffr = ptab[i, T_FF] + fr * (ptab[i + 1, T_FF] - ptab[i, T_FF])
-    fmp = ptab[i, T_FMP] + fr * (ptab[i + 1, T_FMP] - ptab[i, T_FMP])
-    fmg = ptab[i, T_FMG] + fr * (ptab[i + 1, T_FMG] - ptab[i, T_FMG])
-    ep = ptab[i, T_EP] + fr * (ptab[i + 1, T_EP] - ptab[i, T_EP])
-    dep = ptab[i, T_DEP] + fr * (ptab[i + 1, T_DEP] - ptab[i, T_DEP])
-    n_g = par[P_NG]
-    if n_g > 1.0:
-        pos = theta_g * par[P_INVDG]
-        pos -= n_g * math.floor(pos * (1.0 / n_g))
-        fi = math.floor(pos)
-        fr = pos - fi
-        j = int(fi)
-        if j >= n_g:
-            j = 0
-        eg = gtab[j, 0] + fr * (gtab[j + 1, 0] - gtab[j, 0])
-        deg = gtab[j, 1] + fr * (gtab[j + 1, 1] - gtab[j, 1])
-    else:
-        eg = 0.0
-        deg = 0.0
-    rbp = par[P_RBP]
-    rbg = par[P_RBG]
-    cphi = par[P_CPHI]
-    sphi = par[P_SPHI]
-    # Eq. 25 and its rate (the prescribed rotations cancel: r_bp Θ_p = r_bg Θ_g)
-    delta = (
-        rbp * y[0] - rbg * y[1] + (y[2] - y[3]) * cphi + (y[4] - y[5]) * sphi - ep - eg
-    )
-    ddelta = (
-        rbp * y[6]
-        - rbg * y[7]
-        + (y[8] - y[9]) * cphi
-        + (y[10] - y[11]) * sphi
-        - dep * wp
-        - deg * wg
-    )
-    # Eqs. 26-27: gap function and mesh force
-    contact = 1.0
-    if par[P_GAP] != 0.0:
-        if delta > b:
-            f = delta - b
-        elif delta < -b:
-            f = delta + b
-        else:
-            f = 0.0
-            contact = 0.0
-    else:
-        f = delta
-    damped = contact != 0.0 or par[P_DAMPGAP] != 0.0
-    fd = k * f + par[P_CM] * ddelta if damped else 0.0
-    # Eqs. 29-32: friction per pair, tabulated per unit normal load
-    normal = abs(fd) * contact
-    spf = 1.0
-    if par[P_SPEXP] != 0.0 and par[P_PROF] != 0.0:
-        spf = (w / par[P_W0]) ** par[P_SPEXP]
-    ff = normal * ffr * spf
-    mp = normal * fmp * spf
-    mg = normal * fmg * spf
-    # drive: feed-forward torque + tracking of the prescribed angle
-    td = par[P_TIN] + par[P_IGFF] * alpha - par[P_KC] * y[0] - par[P_CC] * y[6]
-    dy[0] = y[6]
-    dy[1] = y[7]
-    dy[2] = y[8]
-    dy[3] = y[9]
-    dy[4] = y[10]
-    dy[5] = y[11]
-    dy[6] = (td - par[P_IP] * alpha - fd * rbp - mp) / par[P_IP]
-    dy[7] = (-par[P_TB] - par[P_IGR] * alpha + fd * rbg + mg) / par[P_IG]
-    fx = fd * cphi + ff * sphi
-    fy = fd * sphi - ff * cphi
-    dy[8] = (-fx - par[P_CPX] * y[8] - par[P_KPX] * y[2]) / par[P_MP]
-    dy[9] = (fx - par[P_CGX] * y[9] - par[P_KGX] * y[3]) / par[P_MG]
-    dy[10] = (-fy - par[P_CPY] * y[10] - par[P_KPY] * y[4]) / par[P_MP]
-    dy[11] = (fy - par[P_CGY] * y[11] - par[P_KGY] * y[5]) / par[P_MG]
+    q = (y[0], y[1], y[2], y[3], y[4], y[5])
+    v = (y[6], y[7], y[8], y[9], y[10], y[11])
+    acc, fd, ff, delta, k, td = _rhs_s(t, q, v, b, _consts(par), ptab, gtab)
+    for c in range(6):
+        dy[c] = v[c]
+        dy[6 + c] = acc[c]
     aux[A_FD] = fd
     aux[A_FF] = ff
     aux[A_DELTA] = delta
@@ -259,35 +308,40 @@ def rhs(
 
 
 @njit(cache=True, inline="always")
-def _record(
-    out: NDArray[np.float64],
-    n: int,
-    y: NDArray[np.float64],
-    dy: NDArray[np.float64],
-    aux: NDArray[np.float64],
-    b: float,
-) -> None:
-    for c in range(12):
-        out[n, c] = y[c]
-    for c in range(6):
-        out[n, 12 + c] = dy[6 + c]
-    out[n, 18] = aux[A_FD]
-    out[n, 19] = aux[A_FF]
-    out[n, 20] = aux[A_DELTA]
-    out[n, 21] = aux[A_K]
-    out[n, 22] = b
-    out[n, 23] = aux[A_TD]
+def _axpy(x: tuple, a: float, y: tuple) -> tuple:  # type: ignore[type-arg]
+    """Return x + a y for 6-tuples."""
+    return (
+        x[0] + a * y[0],
+        x[1] + a * y[1],
+        x[2] + a * y[2],
+        x[3] + a * y[3],
+        x[4] + a * y[4],
+        x[5] + a * y[5],
+    )
 
 
 @njit(cache=True, inline="always")
-def _diverged(y: NDArray[np.float64], limit: float) -> bool:
-    for c in range(2, 6):
-        if not abs(y[c]) < limit:
-            return True
-    for c in (0, 1, 6, 7, 8, 9, 10, 11):  # noqa: SIM110 (numba: no generators)
-        if not abs(y[c]) < 1e12:
-            return True
-    return False
+def _rk4_sum(x: tuple, h6: float, k1: tuple, k2: tuple, k3: tuple, k4: tuple) -> tuple:  # type: ignore[type-arg]
+    """Return x + h/6 (k1 + 2 (k2 + k3) + k4) for 6-tuples."""
+    return (
+        x[0] + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+        x[1] + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+        x[2] + h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+        x[3] + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+        x[4] + h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
+        x[5] + h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
+    )
+
+
+@njit(cache=True, inline="always")
+def _finite_state(q: tuple, v: tuple, limit: float) -> bool:  # type: ignore[type-arg]
+    """Test the state: |x|, |y| < limit, rotations and velocities < 1e12, no NaN."""
+    ok = (abs(q[2]) < limit) & (abs(q[3]) < limit)
+    ok &= (abs(q[4]) < limit) & (abs(q[5]) < limit)
+    ok &= (abs(q[0]) < 1e12) & (abs(q[1]) < 1e12)
+    ok &= (abs(v[0]) < 1e12) & (abs(v[1]) < 1e12) & (abs(v[2]) < 1e12)
+    ok &= (abs(v[3]) < 1e12) & (abs(v[4]) < 1e12) & (abs(v[5]) < 1e12)
+    return ok
 
 
 @njit(cache=True)
@@ -304,6 +358,9 @@ def rk4_run(
     record_from: int,
 ) -> tuple[int, int, NDArray[np.float64]]:
     """Integrate ``n_steps`` classical RK4 steps of :func:`rhs` from ``(t0, y0)``.
+
+    The state, the stages and the parameters live in registers (scalar tuples);
+    per step: four inlined right-hand sides, one output row, one finiteness test.
 
     Parameters
     ----------
@@ -332,41 +389,61 @@ def rk4_run(
     y : ndarray, shape (12,)
         Final state.
     """
-    y = y0.copy()
-    k1 = np.empty(N_STATE)
-    k2 = np.empty(N_STATE)
-    k3 = np.empty(N_STATE)
-    k4 = np.empty(N_STATE)
-    tmp = np.empty(N_STATE)
-    aux = np.empty(5)
-    dummy = np.empty(5)
+    c = _consts(par)
+    q = (y0[0], y0[1], y0[2], y0[3], y0[4], y0[5])
+    v = (y0[6], y0[7], y0[8], y0[9], y0[10], y0[11])
     const_b = btab.shape[0] == 1
+    bc = btab[0]
     limit = par[P_LIMIT]
     half = 0.5 * h
+    h6 = h / 6.0
+    status = STATUS_OK
+    last = n_steps
     for n in range(n_steps + 1):
         t = t0 + n * h
-        b1 = btab[0] if const_b else btab[2 * n]
-        rhs(t, y, b1, par, ptab, gtab, k1, aux)
+        if const_b:
+            b1 = bc
+            b2 = bc
+            b4 = bc
+        else:
+            b1 = btab[2 * n]
+            b2 = btab[min(2 * n + 1, 2 * n_steps)]
+            b4 = btab[min(2 * n + 2, 2 * n_steps)]
+        a1, fd, ff, delta, k, td = _rhs_s(t, q, v, b1, c, ptab, gtab)
         if n >= record_from:
-            _record(out, n - record_from, y, k1, aux, b1)
+            row = out[n - record_from]
+            for j in range(6):
+                row[j] = q[j]
+                row[6 + j] = v[j]
+                row[12 + j] = a1[j]
+            row[18] = fd
+            row[19] = ff
+            row[20] = delta
+            row[21] = k
+            row[22] = b1
+            row[23] = td
         if n == n_steps:
             break
-        b2 = btab[0] if const_b else btab[2 * n + 1]
-        b4 = btab[0] if const_b else btab[2 * n + 2]
-        for c in range(N_STATE):
-            tmp[c] = y[c] + half * k1[c]
-        rhs(t + half, tmp, b2, par, ptab, gtab, k2, dummy)
-        for c in range(N_STATE):
-            tmp[c] = y[c] + half * k2[c]
-        rhs(t + half, tmp, b2, par, ptab, gtab, k3, dummy)
-        for c in range(N_STATE):
-            tmp[c] = y[c] + h * k3[c]
-        rhs(t + h, tmp, b4, par, ptab, gtab, k4, dummy)
-        for c in range(N_STATE):
-            y[c] += h / 6.0 * (k1[c] + 2.0 * (k2[c] + k3[c]) + k4[c])
-        if _diverged(y, limit):
-            return STATUS_DIVERGED, n + 1, y
-    return STATUS_OK, n_steps, y
+        q2 = _axpy(q, half, v)
+        v2 = _axpy(v, half, a1)
+        a2 = _rhs_s(t + half, q2, v2, b2, c, ptab, gtab)[0]
+        q3 = _axpy(q, half, v2)
+        v3 = _axpy(v, half, a2)
+        a3 = _rhs_s(t + half, q3, v3, b2, c, ptab, gtab)[0]
+        q4 = _axpy(q, h, v3)
+        v4 = _axpy(v, h, a3)
+        a4 = _rhs_s(t + h, q4, v4, b4, c, ptab, gtab)[0]
+        q = _rk4_sum(q, h6, v, v2, v3, v4)
+        v = _rk4_sum(v, h6, a1, a2, a3, a4)
+        if not _finite_state(q, v, limit):
+            status = STATUS_DIVERGED
+            last = n + 1
+            break
+    y = np.empty(N_STATE)
+    for j in range(6):
+        y[j] = q[j]
+        y[6 + j] = v[j]
+    return status, last, y
 
 
 @njit(cache=True)
@@ -421,3 +498,78 @@ def rk4_run_lanes(
         step[lane] = n
         yf[lane] = y
     return status, step, yf
+
+
+@njit(cache=True)
+def fir_decimate(
+    x: NDArray[np.float64], taps: NDArray[np.float64], q: int, first: int, n_out: int
+) -> NDArray[np.float64]:
+    """Zero-phase FIR filter and keep every q-th row, rows ``first ... first+n_out-1``.
+
+    ``y[m] = Σ_i taps[i] x[(first + m) q + L - i]`` with L = (len(taps) - 1) / 2,
+    i.e. ``scipy.signal.resample_poly(x, 1, q, axis=0)`` (its default Kaiser FIR as
+    ``taps``) on the output rows whose window lies inside ``x``; only those rows
+    are computed (the anti-aliasing margin keeps them inside).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, n_channels)
+        Integrator-rate record (rows: nodes, contiguous channels).
+    taps : ndarray, shape (2 L + 1,)
+    q : int
+        Decimation.
+    first, n_out : int
+        First output row and number of rows.
+
+    Returns
+    -------
+    y : ndarray, shape (n_out, n_channels)
+    """
+    n_ch = x.shape[1]
+    half = (taps.shape[0] - 1) // 2
+    y = np.zeros((n_out, n_ch))
+    for m in range(n_out):
+        centre = (first + m) * q + half
+        row = y[m]
+        for i in range(taps.shape[0]):
+            hi = taps[i]
+            src = x[centre - i]
+            for c in range(n_ch):
+                row[c] += hi * src[c]
+    return y
+
+
+@njit(cache=True)
+def wm_uniform(
+    b0: float,
+    amps: NDArray[np.float64],
+    rates: NDArray[np.float64],
+    psi0: float,
+    dpsi: float,
+    n: int,
+) -> NDArray[np.float64]:
+    """``b0 - Σ_k amps[k] sin(rates[k] (psi0 + j dpsi))`` for j = 0 ... n-1.
+
+    The backlash table of a constant speed (uniform mesh angle): the sines advance
+    by rotation, re-anchored on exact sines every 256 nodes (error ~1e-13 of the
+    amplitude).
+    """
+    out = np.full(n, b0)
+    n_k = amps.shape[0]
+    for k in range(n_k):
+        a = amps[k]
+        if a == 0.0:
+            continue
+        w = rates[k]
+        rc = math.cos(w * dpsi)
+        rs = math.sin(w * dpsi)
+        s = 0.0
+        co = 1.0
+        for j in range(n):
+            if j % 256 == 0:
+                arg = w * (psi0 + j * dpsi)
+                s = math.sin(arg)
+                co = math.cos(arg)
+            out[j] -= a * s
+            s, co = s * rc + co * rs, co * rc - s * rs
+    return out

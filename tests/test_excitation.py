@@ -11,8 +11,10 @@ from synth.excitation import (
     Backlash,
     ManufacturingErrors,
     fractal_backlash,
+    fractal_backlash_uniform,
     hertz_pressure,
     roughness_normaliser,
+    roughness_normaliser_direct,
     sliding_kinematics,
     weierstrass_mandelbrot,
     xu_friction_coefficient,
@@ -66,6 +68,34 @@ def test_hertz_pressure_closed_form():
 def test_roughness_normaliser_reconstruction():
     # physics.md §5 table: R_ac(1.1) = 0.799 for lambda = 1.5 (converged at K = 10)
     assert_allclose(roughness_normaliser(1.1, 1.5, 10), 0.799, atol=2e-3)
+
+
+@pytest.mark.parametrize(
+    ("n_terms", "dims"),
+    [(5, (1.01, 1.1, 1.37, 1.5, 1.83, 1.99)), (7, (1.23, 1.64)), (10, (1.1, 1.71))],
+)
+def test_roughness_normaliser_table_matches_direct_computation(n_terms, dims):
+    # the per-(lambda, K) table + spline against the definition, sample for sample
+    for d in dims:
+        direct = roughness_normaliser_direct(d, 1.5, n_terms)
+        assert_allclose(roughness_normaliser(d, 1.5, n_terms), direct, rtol=1e-4)
+    # the same definition as before: the documented R_ac(1.1) at K = 10
+    assert_allclose(roughness_normaliser_direct(1.1, 1.5, 10), 0.799, atol=2e-3)
+    with pytest.raises(ValueError, match="fractal dimension"):
+        roughness_normaliser(2.0, 1.5, n_terms)
+
+
+def test_uniform_backlash_table_equals_series():
+    bl = Backlash(half_gap=20e-6, fractal_dimension=(1.1, 1.3))
+    psi0, dpsi, n = -12.3, 0.0071, 200_003
+    psi = psi0 + dpsi * np.arange(n)
+    for k in (1, 5, 10):
+        assert_allclose(
+            fractal_backlash_uniform(psi0, dpsi, n, bl, n_terms=k),
+            fractal_backlash(psi, bl, n_terms=k),
+            rtol=0,
+            atol=1e-16,
+        )
 
 
 def test_backlash_ripple_has_requested_roughness():

@@ -185,3 +185,16 @@ def test_default_step_from_highest_mode_and_mesh():
     assert math.isclose(1 / (m.step * 10_000), m.decimation)
     fast = build_model(PAIR, speed_rpm=9000, duration=0.01, fs=10_000)
     assert fast.step <= 2 * math.pi / (27 * 9000 * 2 * math.pi / 60) / 40 + 1e-15
+
+
+def test_fir_decimate_equals_resample_poly():
+    import scipy.signal
+
+    from synth.dynamics import _decimation_taps
+
+    x = np.random.default_rng(1).normal(size=(4000, 24))
+    for q in (2, 3, 9):
+        ref = scipy.signal.resample_poly(np.ascontiguousarray(x.T), 1, q, axis=1).T
+        first, n_out = 12, (4000 - 2 * 12 * q) // q
+        y = K.fir_decimate(x, _decimation_taps(q).copy(), q, first, n_out)
+        assert_allclose(y, ref[first : first + n_out], rtol=0, atol=1e-13)
