@@ -13,7 +13,12 @@ Reports, each as the median of ``--repeat`` runs in CPU time of this process
   anti-aliasing decimation to 10 kHz, Response);
 * solve_ivp: RK45, rtol 1e-6, atol 1e-6 × the state's scale, on
   ``DynamicModel.rhs`` (the same equations as an ordinary Python function), over
-  ``--ivp-duration`` simulated seconds; and the ratio.
+  ``--ivp-duration`` simulated seconds; and the ratio;
+* the dataset's call: ``simulate(..., resample=False)`` of 1.05 s at 10 kHz
+  (integrator rate) with the default plan's kind of parameters (spall, fractal
+  backlash, eccentricities and pitch errors), per speed profile (constant, ramp
+  +10 %, fluctuation 8 % at 2 Hz) at 300 and 3000 rpm, and the kernel's ns per step
+  per profile.
 """
 
 from __future__ import annotations
@@ -28,8 +33,25 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from synth.dynamics import build_model, run_model, simulate
+from synth.dynamics import (
+    Backlash,
+    Load,
+    ManufacturingErrors,
+    SpeedProfile,
+    TransmissionError,
+    build_model,
+    run_model,
+    simulate,
+)
 from synth.params import GearPair, Spall
+
+PROFILES = {
+    "constant": lambda rpm: SpeedProfile(),
+    "ramp": lambda rpm: SpeedProfile(kind="ramp", end_rpm=1.1 * rpm),
+    "fluctuation": lambda rpm: SpeedProfile(
+        kind="fluctuation", fluctuation=0.08, fluctuation_hz=2.0
+    ),
+}
 
 
 def median_cpu(fn, repeat):
@@ -95,6 +117,48 @@ def main() -> None:
         f"simulate/solve_ivp = {rate_sim / rate_ivp:,.0f}x"
     )
     print("targets   : >= 50 simulated s/s per core, >= 1000x solve_ivp")
+    dataset_calls(pair, spall, args.repeat)
+
+
+def dataset_calls(pair: GearPair, spall: Spall, repeat: int) -> None:
+    """Time ``simulate(..., resample=False)`` as ``synth.dataset`` calls it."""
+    errors = ManufacturingErrors.random(
+        np.random.default_rng(3), pair, eccentricity=10e-6, pitch_error_rms=5e-6
+    )
+    common = dict(
+        duration=1.05,
+        fs=10_000.0,
+        load=Load(torque=150.0),
+        backlash=Backlash(
+            half_gap=40e-6, roughness=(1e-6, 1e-6), fractal_dimension=(1.3, 1.3)
+        ),
+        transmission_error=TransmissionError(amplitude=10e-6),
+        errors=errors,
+        resample=False,
+    )
+    print()
+    print("dataset call: simulate(resample=False), 1.05 s at 10 kHz, CPU ms (median)")
+    for name, make in PROFILES.items():
+        cells = []
+        for rpm in (300.0, 3000.0):
+            kw = dict(common, speed_rpm=rpm, profile=make(rpm))
+            simulate(pair, spall, **kw)
+            cells.append(median_cpu(lambda kw=kw: simulate(pair, spall, **kw), repeat))
+        model = build_model(
+            pair,
+            spall,
+            speed_rpm=600.0,
+            duration=1.0,
+            fs=10_000.0,
+            profile=make(600.0),
+        )
+        run_model(model)
+        t_k = median_cpu(lambda model=model: run_model(model), repeat)
+        print(
+            f"  {name:11s}: {cells[0] * 1e3:5.1f} ms at 300 rpm, "
+            f"{cells[1] * 1e3:5.1f} ms at 3000 rpm; kernel "
+            f"{t_k / model.n_steps * 1e9:.0f} ns per step (600 rpm)"
+        )
 
 
 if __name__ == "__main__":

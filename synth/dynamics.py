@@ -58,6 +58,7 @@ from synth.excitation import (
     ManufacturingErrors,
     TransmissionError,
     fractal_backlash,
+    fractal_backlash_taylor,
     fractal_backlash_uniform,
     hertz_pressure,
     sliding_kinematics,
@@ -1045,11 +1046,10 @@ def build_model(
                 backlash,
                 n_terms=wm_terms,
             )
-        else:
-            t_half = t0 + 0.5 * h * np.arange(2 * n_steps + 1)
-            btab = fractal_backlash(
-                z_p * tmp.prescribed(t_half)[0], backlash, n_terms=wm_terms
-            )
+        else:  # the mesh angle at t0 + j h/2, then the series by Taylor tables
+            psi = _k.prescribed_uniform(par, t0, 0.5 * h, 2 * n_steps + 1)[0]
+            psi *= z_p
+            btab = fractal_backlash_taylor(psi, backlash, n_terms=wm_terms)
     else:
         btab = np.array([backlash.half_gap if backlash.enabled else 0.0])
 
@@ -1320,7 +1320,9 @@ def _run_kernel(model: DynamicModel, record_from: int) -> NDArray[np.float64]:
         out,
         record_from,
     )
-    if status != _k.STATUS_OK or not np.all(np.isfinite(out)):
+    # one sum instead of an isfinite mask: NaN and inf propagate into it (the
+    # kernel bounds the state, so a finite record cannot overflow the sum)
+    if status != _k.STATUS_OK or not math.isfinite(float(out.sum())):
         t_fail = model.t0 + step * model.step
         raise IntegrationError(
             f"integration diverged at t = {t_fail:.6g} s (|x|, |y| > "
@@ -1464,17 +1466,16 @@ def simulate(
         out = out[: n_out * q]
         rate = fs * q
     t = np.arange(out.shape[0]) / rate
-    th, w, alpha = model.prescribed(t)
-    ratio = model.par[_k.P_RATIO]
+    # θ, ω, α of both gears and the DTE in one compiled pass
+    rot = _k.rotations(out, model.par, 1.0 / rate)
     ch = {name: out[:, i] for i, name in enumerate(_k.CHANNELS)}
-    r_bp, r_bg = model.par[_k.P_RBP], model.par[_k.P_RBG]
     return Response(
         time=t,
         fs=float(rate),
-        theta_p=th + ch["u_p"],
-        theta_g=ratio * th + ch["u_g"],
-        omega_p=w + ch["du_p"],
-        omega_g=ratio * w + ch["du_g"],
+        theta_p=rot[0],
+        theta_g=rot[1],
+        omega_p=rot[2],
+        omega_g=rot[3],
         x_p=ch["x_p"],
         x_g=ch["x_g"],
         y_p=ch["y_p"],
@@ -1487,12 +1488,12 @@ def simulate(
         ax_g=ch["ax_g"],
         ay_p=ch["ay_p"],
         ay_g=ch["ay_g"],
-        alpha_p=alpha + ch["ddu_p"],
-        alpha_g=ratio * alpha + ch["ddu_g"],
+        alpha_p=rot[4],
+        alpha_g=rot[5],
         mesh_force=ch["mesh_force"],
         friction_force=ch["friction_force"],
         delta=ch["delta"],
-        dte=r_bp * ch["u_p"] - r_bg * ch["u_g"],
+        dte=rot[6],
         stiffness=ch["stiffness"],
         backlash=ch["backlash"],
         drive_torque=ch["drive_torque"],

@@ -47,12 +47,14 @@ from numpy.typing import ArrayLike, NDArray
 from synth.params import GearPair
 
 __all__ = [
+    "BACKLASH_TAYLOR_TOL",
     "XU_COEFFICIENTS",
     "Backlash",
     "Friction",
     "ManufacturingErrors",
     "TransmissionError",
     "fractal_backlash",
+    "fractal_backlash_taylor",
     "fractal_backlash_uniform",
     "hertz_pressure",
     "roughness_normaliser",
@@ -349,14 +351,7 @@ def fractal_backlash(
     psi = np.asarray(mesh_angle, dtype=np.float64)
     k = backlash.n_terms if n_terms is None else int(n_terms)
     # both flanks share the argument (Eq. 28): one series with summed amplitudes
-    amps = np.zeros(k)
-    for ra, d in zip(backlash.roughness, backlash.fractal_dimension, strict=True):
-        if ra > 0:
-            amps += (
-                ra
-                / roughness_normaliser(d, backlash.scale, k)
-                * backlash.scale ** ((d - 2.0) * np.arange(k))
-            )
+    amps, _ = _wm_amplitudes(backlash, k)
     out = np.full_like(psi, backlash.half_gap)
     for j in range(k):
         if amps[j]:
@@ -376,6 +371,18 @@ def fractal_backlash_uniform(
     from synth.integrate import wm_uniform
 
     k = backlash.n_terms if n_terms is None else int(n_terms)
+    amps, rates = _wm_amplitudes(backlash, k)
+    return wm_uniform(float(backlash.half_gap), amps, rates, psi0, dpsi, int(n))
+
+
+BACKLASH_TAYLOR_TOL = 1e-14
+"""Bound on |error| [m] of :func:`fractal_backlash_taylor` (before rounding)."""
+
+
+def _wm_amplitudes(
+    backlash: Backlash, k: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return the summed amplitudes a_k [m] of both flanks and the rates λ^k."""
     amps = np.zeros(k)
     for ra, d in zip(backlash.roughness, backlash.fractal_dimension, strict=True):
         if ra > 0:
@@ -384,8 +391,91 @@ def fractal_backlash_uniform(
                 / roughness_normaliser(d, backlash.scale, k)
                 * backlash.scale ** ((d - 2.0) * np.arange(k))
             )
-    rates = backlash.scale ** np.arange(k, dtype=np.float64)
-    return wm_uniform(float(backlash.half_gap), amps, rates, psi0, dpsi, int(n))
+    return amps, backlash.scale ** np.arange(k, dtype=np.float64)
+
+
+def _taylor_plan(
+    amps: NDArray[np.float64],
+    rates: NDArray[np.float64],
+    span: float,
+    n: int,
+    tol: float,
+) -> tuple[int, float]:
+    """(order, grid step) of the cheapest Taylor table whose bound is <= tol."""
+    best: tuple[float, int, float] | None = None
+    a = np.abs(amps)
+    for order in range(3, 16):
+        # remainder about the nearest node, |ε| <= dψ/2:
+        # (dψ/2)^(N+1) / (N+1)! Σ |a_k| λ_k^(N+1)  <=  tol
+        deriv = float(np.sum(a * rates ** (order + 1)))
+        if deriv == 0.0:
+            return 0, max(span, 1.0)
+        step = 2.0 * math.exp(
+            (math.log(tol) + math.lgamma(order + 2) - math.log(deriv)) / (order + 1)
+        )
+        step = min(step, 1.0 / float(rates.max()))  # |λ_k ε| <= 1/2: no cancellation
+        n_grid = span / step + 3
+        cost = n_grid * rates.size * (order + 6) + n * (order + 4)
+        if best is None or cost < best[0]:
+            best = (cost, order, step)
+    assert best is not None
+    return best[1], best[2]
+
+
+def fractal_backlash_taylor(
+    mesh_angle: ArrayLike,
+    backlash: Backlash,
+    *,
+    n_terms: int | None = None,
+    tol: float = BACKLASH_TAYLOR_TOL,
+) -> NDArray[np.float64]:
+    r""":func:`fractal_backlash` at arbitrary mesh angles, within ``tol`` [m].
+
+    For the tables of a varying speed (non-uniform mesh angles): the series and its
+    derivatives up to order N are tabulated on a uniform grid over the angles' range
+    by the rotation recurrence of :func:`fractal_backlash_uniform`, and each angle
+    takes the Taylor polynomial about its nearest grid node. N and the grid step
+    are the cheapest pair whose remainder bound
+    :math:`(\Delta\psi/2)^{N+1}/(N+1)!\,\sum_k |a_k|\lambda^{k(N+1)}` is at most
+    ``tol`` (default :data:`BACKLASH_TAYLOR_TOL` = 1e-14 m, ~1e-8 of the ripple); the
+    cost is a few flops per angle instead of one sine per term.
+
+    Parameters
+    ----------
+    mesh_angle : array_like, 1-D
+        Mesh angles :math:`z_p\Theta_p` [rad].
+    backlash : Backlash
+    n_terms : int, optional
+        Number of W-M terms (default ``backlash.n_terms``).
+    tol : float, default 1e-14
+        Bound on the truncation error [m] (> 0).
+
+    Returns
+    -------
+    b : ndarray
+        Backlash [m], same shape as ``mesh_angle``.
+    """
+    from synth.integrate import taylor_eval, wm_taylor_table
+
+    _finite("tol", tol, positive=True)
+    psi = np.ascontiguousarray(mesh_angle, dtype=np.float64)
+    if psi.ndim != 1:
+        raise ValueError("mesh_angle must be 1-D")
+    if psi.size == 0:
+        return psi.copy()
+    if not np.all(np.isfinite(psi)):
+        raise ValueError("mesh_angle must be finite")
+    k = backlash.n_terms if n_terms is None else int(n_terms)
+    amps, rates = _wm_amplitudes(backlash, k)
+    if not np.any(amps):
+        return np.full_like(psi, backlash.half_gap)
+    lo, hi = float(psi.min()), float(psi.max())
+    order, step = _taylor_plan(amps, rates, hi - lo, psi.size, tol)
+    n_grid = math.floor((hi - lo) / step) + 2
+    coef = wm_taylor_table(
+        float(backlash.half_gap), amps, rates, lo, step, n_grid, order
+    )
+    return taylor_eval(coef, lo, step, psi)
 
 
 # --------------------------------------------------------------------------------------

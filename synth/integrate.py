@@ -46,9 +46,13 @@ __all__ = [
     "STATUS_DIVERGED",
     "STATUS_OK",
     "fir_decimate",
+    "prescribed_uniform",
     "rhs",
     "rk4_run",
     "rk4_run_lanes",
+    "rotations",
+    "taylor_eval",
+    "wm_taylor_table",
     "wm_uniform",
 ]
 
@@ -183,25 +187,65 @@ def _rhs_s(
     ``q``, ``v``: displacements and velocities (6-tuples); ``c``: :func:`_consts`.
     Everything stays in registers once inlined into the RK4 loop.
     """
-    mech, drive, tabs = c
-    rbp, rbg, cphi, sphi, ip, inv_ip, inv_ig, inv_mp, inv_mg = mech[:9]
-    kpx, kpy, kgx, kgy, cpx, cpy, cgx, cgy, cm = mech[9:]
-    tin, tb, kc, cc, ratio, igff, igr, w0, prof, pa, pf = drive
-    invdp, n_p, inv_np, invdg, n_g, inv_ng, gap, dampgap, spexp = tabs
-    # prescribed pinion rotation
+    return _rhs_p(_prescribed_s(t, c), q, v, b, c, ptab, gtab)
+
+
+@njit(cache=True, inline="always")
+def _prescribed_s(t: float, c: tuple) -> tuple:  # type: ignore[type-arg]
+    """Prescribed pinion angle, speed, acceleration and friction speed factor at t.
+
+    ``(Θ_p, dΘ_p/dt, d²Θ_p/dt², (dΘ_p/dt / ω_0)^P_SPEXP)``; the last is 1 at
+    constant speed. ``c``: :func:`_consts`.
+    """
+    pf = c[1][10]
+    return _prescribed_sc(t, math.sin(pf * t), math.cos(pf * t), c)
+
+
+@njit(cache=True, inline="always")
+def _prescribed_sc(t: float, s: float, co: float, c: tuple) -> tuple:  # type: ignore[type-arg]
+    """:func:`_prescribed_s` given s, co = sin, cos(P_PF t) (used by the fluctuation).
+
+    The RK4 loop advances s, co by rotation along its half steps.
+    """
+    drive = c[1]
+    w0, prof, pa, pf = drive[7], drive[8], drive[9], drive[10]
+    spexp = c[2][8]
     if prof == 0.0:
-        th0, w, alpha = w0 * t, w0, 0.0
-    elif prof == 1.0:  # ramp from t = 0 with acceleration P_PA
+        return w0 * t, w0, 0.0, 1.0
+    if prof == 1.0:  # ramp from t = 0 with acceleration P_PA
         if t <= 0.0:
             th0, w, alpha = w0 * t, w0, 0.0
         else:
             th0, w, alpha = w0 * t + 0.5 * pa * t * t, w0 + pa * t, pa
     else:
-        s = math.sin(pf * t)
-        co = math.cos(pf * t)
         th0 = w0 * t + w0 * pa * (1.0 - co) / pf
         w = w0 * (1.0 + pa * s)
         alpha = w0 * pa * pf * co
+    spf = (w / w0) ** spexp if spexp != 0.0 else 1.0
+    return th0, w, alpha, spf
+
+
+@njit(cache=True, inline="always")
+def _rhs_p(
+    pres: tuple,  # type: ignore[type-arg]
+    q: tuple,  # type: ignore[type-arg]
+    v: tuple,  # type: ignore[type-arg]
+    b: float,
+    c: tuple,  # type: ignore[type-arg]
+    ptab: NDArray[np.float64],
+    gtab: NDArray[np.float64],
+) -> tuple:  # type: ignore[type-arg]
+    """:func:`_rhs_s` with the prescribed rotation ``pres`` (:func:`_prescribed_s`).
+
+    The RK4 loop evaluates the prescribed rotation once per distinct time (node and
+    half step), not once per stage.
+    """
+    mech, drive, tabs = c
+    rbp, rbg, cphi, sphi, ip, inv_ip, inv_ig, inv_mp, inv_mg = mech[:9]
+    kpx, kpy, kgx, kgy, cpx, cpy, cgx, cgy, cm = mech[9:]
+    tin, tb, kc, cc, ratio, igff, igr = drive[:7]
+    invdp, n_p, inv_np, invdg, n_g, inv_ng, gap, dampgap, spexp = tabs
+    th0, w, alpha, spf = pres
     theta_p = th0 + q[0]
     theta_g = ratio * th0 + q[1]
     wp = w + v[0]
@@ -244,7 +288,7 @@ def _rhs_s(
     # Eqs. 29-32: friction per pair, tabulated per unit normal load
     normal = abs(fd) * contact
     if spexp != 0.0:
-        normal *= (w / w0) ** spexp
+        normal *= spf
     ff = normal * ffr
     mp = normal * fmp
     mg = normal * fmg
@@ -399,6 +443,15 @@ def rk4_run(
     h6 = h / 6.0
     status = STATUS_OK
     last = n_steps
+    # sin, cos of the fluctuation phase P_PF t at the nodes and half steps, by
+    # rotation (re-anchored on exact values every 128 steps); unused otherwise
+    pf = par[P_PF]
+    fluct = par[P_PROF] == 2.0
+    rc = math.cos(pf * half)
+    rs = math.sin(pf * half)
+    sn = math.sin(pf * t0)
+    cn = math.cos(pf * t0)
+    p1 = _prescribed_sc(t0, sn, cn, c)
     for n in range(n_steps + 1):
         t = t0 + n * h
         if const_b:
@@ -409,7 +462,7 @@ def rk4_run(
             b1 = btab[2 * n]
             b2 = btab[min(2 * n + 1, 2 * n_steps)]
             b4 = btab[min(2 * n + 2, 2 * n_steps)]
-        a1, fd, ff, delta, k, td = _rhs_s(t, q, v, b1, c, ptab, gtab)
+        a1, fd, ff, delta, k, td = _rhs_p(p1, q, v, b1, c, ptab, gtab)
         if n >= record_from:
             row = out[n - record_from]
             for j in range(6):
@@ -424,15 +477,32 @@ def rk4_run(
             row[23] = td
         if n == n_steps:
             break
+        # the prescribed rotation once per distinct time: the half step (stages 2
+        # and 3) and the next node (stage 4, then stage 1 of the next step)
+        t1 = t0 + (n + 1) * h
+        if fluct:
+            sh = sn * rc + cn * rs
+            ch = cn * rc - sn * rs
+            if (n + 1) % 128 == 0:
+                sn = math.sin(pf * t1)
+                cn = math.cos(pf * t1)
+            else:
+                sn = sh * rc + ch * rs
+                cn = ch * rc - sh * rs
+            p2 = _prescribed_sc(t + half, sh, ch, c)
+            p1 = _prescribed_sc(t1, sn, cn, c)
+        else:
+            p2 = _prescribed_sc(t + half, 0.0, 1.0, c)
+            p1 = _prescribed_sc(t1, 0.0, 1.0, c)
         q2 = _axpy(q, half, v)
         v2 = _axpy(v, half, a1)
-        a2 = _rhs_s(t + half, q2, v2, b2, c, ptab, gtab)[0]
+        a2 = _rhs_p(p2, q2, v2, b2, c, ptab, gtab)[0]
         q3 = _axpy(q, half, v2)
         v3 = _axpy(v, half, a2)
-        a3 = _rhs_s(t + half, q3, v3, b2, c, ptab, gtab)[0]
+        a3 = _rhs_p(p2, q3, v3, b2, c, ptab, gtab)[0]
         q4 = _axpy(q, h, v3)
         v4 = _axpy(v, h, a3)
-        a4 = _rhs_s(t + h, q4, v4, b4, c, ptab, gtab)[0]
+        a4 = _rhs_p(p1, q4, v4, b4, c, ptab, gtab)[0]
         q = _rk4_sum(q, h6, v, v2, v3, v4)
         v = _rk4_sum(v, h6, a1, a2, a3, a4)
         if not _finite_state(q, v, limit):
@@ -551,8 +621,8 @@ def wm_uniform(
     """``b0 - Σ_k amps[k] sin(rates[k] (psi0 + j dpsi))`` for j = 0 ... n-1.
 
     The backlash table of a constant speed (uniform mesh angle): the sines advance
-    by rotation, re-anchored on exact sines every 256 nodes (error ~1e-13 of the
-    amplitude).
+    by rotation in four interleaved chains (step 4 dpsi), each re-anchored on exact
+    sines every 256 of its nodes (error ~1e-13 of the amplitude).
     """
     out = np.full(n, b0)
     n_k = amps.shape[0]
@@ -561,15 +631,187 @@ def wm_uniform(
         if a == 0.0:
             continue
         w = rates[k]
+        # four interleaved rotation chains (nodes j, j+1, j+2, j+3; rotation by
+        # 4 dpsi), so that the recurrence is not bound by its own latency
+        rc = math.cos(4.0 * w * dpsi)
+        rs = math.sin(4.0 * w * dpsi)
+        for j0 in range(0, n, 1024):
+            arg = w * (psi0 + j0 * dpsi)
+            s0, c0 = math.sin(arg), math.cos(arg)
+            arg = w * (psi0 + (j0 + 1) * dpsi)
+            s1, c1 = math.sin(arg), math.cos(arg)
+            arg = w * (psi0 + (j0 + 2) * dpsi)
+            s2, c2 = math.sin(arg), math.cos(arg)
+            arg = w * (psi0 + (j0 + 3) * dpsi)
+            s3, c3 = math.sin(arg), math.cos(arg)
+            j_end = min(j0 + 1024, n)
+            j = j0
+            while j + 3 < j_end:
+                out[j] -= a * s0
+                out[j + 1] -= a * s1
+                out[j + 2] -= a * s2
+                out[j + 3] -= a * s3
+                s0, c0 = s0 * rc + c0 * rs, c0 * rc - s0 * rs
+                s1, c1 = s1 * rc + c1 * rs, c1 * rc - s1 * rs
+                s2, c2 = s2 * rc + c2 * rs, c2 * rc - s2 * rs
+                s3, c3 = s3 * rc + c3 * rs, c3 * rc - s3 * rs
+                j += 4
+            if j < j_end:
+                out[j] -= a * s0
+            if j + 1 < j_end:
+                out[j + 1] -= a * s1
+            if j + 2 < j_end:
+                out[j + 2] -= a * s2
+    return out
+
+
+@njit(cache=True)
+def prescribed_uniform(
+    par: NDArray[np.float64], t0: float, dt: float, n: int
+) -> NDArray[np.float64]:
+    """Prescribed pinion angle, speed and acceleration at t_j = t0 + j dt, j < n.
+
+    The profile of ``par`` (as in :func:`rhs`); for the fluctuation the sine and
+    cosine of its phase advance by rotation, re-anchored on exact values every 256
+    nodes (relative error ~1e-15), instead of three transcendentals per node.
+
+    Returns
+    -------
+    out : ndarray, shape (3, n)
+        Angle [rad], speed [rad/s], acceleration [rad/s^2].
+    """
+    out = np.empty((3, n))
+    w0, prof, pa, pf = par[P_W0], par[P_PROF], par[P_PA], par[P_PF]
+    if prof == 0.0:
+        for j in range(n):
+            out[0, j] = w0 * (t0 + j * dt)
+            out[1, j] = w0
+            out[2, j] = 0.0
+    elif prof == 1.0:
+        for j in range(n):
+            t = t0 + j * dt
+            if t <= 0.0:
+                out[0, j] = w0 * t
+                out[1, j] = w0
+                out[2, j] = 0.0
+            else:
+                out[0, j] = w0 * t + 0.5 * pa * t * t
+                out[1, j] = w0 + pa * t
+                out[2, j] = pa
+    else:
+        rc = math.cos(pf * dt)
+        rs = math.sin(pf * dt)
+        s = 0.0
+        co = 1.0
+        for j in range(n):
+            t = t0 + j * dt
+            if j % 256 == 0:
+                s = math.sin(pf * t)
+                co = math.cos(pf * t)
+            out[0, j] = w0 * t + w0 * pa * (1.0 - co) / pf
+            out[1, j] = w0 * (1.0 + pa * s)
+            out[2, j] = w0 * pa * pf * co
+            s, co = s * rc + co * rs, co * rc - s * rs
+    return out
+
+
+@njit(cache=True)
+def wm_taylor_table(
+    b0: float,
+    amps: NDArray[np.float64],
+    rates: NDArray[np.float64],
+    psi0: float,
+    dpsi: float,
+    n: int,
+    order: int,
+) -> NDArray[np.float64]:
+    """Taylor coefficients of ``b(ψ) = b0 - Σ_k amps[k] sin(rates[k] ψ)`` on a grid.
+
+    Row i holds ``b^(m)(ψ_i) / m!`` for m = 0 ... order at ψ_i = psi0 + i dpsi
+    (i < n); the sines and cosines advance by rotation, re-anchored on exact values
+    every 256 nodes, as in :func:`wm_uniform`.
+    """
+    c = np.zeros((n, order + 1))
+    for i in range(n):
+        c[i, 0] = b0
+    cs = np.empty(order + 1)
+    cc = np.empty(order + 1)
+    for k in range(amps.shape[0]):
+        a = amps[k]
+        if a == 0.0:
+            continue
+        w = rates[k]
+        # d^m/dψ^m of -a sin(w ψ) / m! = cs[m] sin(w ψ) + cc[m] cos(w ψ)
+        p = -a
+        for m in range(order + 1):
+            r = m % 4
+            cs[m] = p if r == 0 else (-p if r == 2 else 0.0)
+            cc[m] = p if r == 1 else (-p if r == 3 else 0.0)
+            p *= w / (m + 1)
         rc = math.cos(w * dpsi)
         rs = math.sin(w * dpsi)
         s = 0.0
         co = 1.0
-        for j in range(n):
-            if j % 256 == 0:
-                arg = w * (psi0 + j * dpsi)
+        for i in range(n):
+            if i % 256 == 0:
+                arg = w * (psi0 + i * dpsi)
                 s = math.sin(arg)
                 co = math.cos(arg)
-            out[j] -= a * s
+            row = c[i]
+            for m in range(order + 1):
+                row[m] += cs[m] * s + cc[m] * co
             s, co = s * rc + co * rs, co * rc - s * rs
+    return c
+
+
+@njit(cache=True)
+def taylor_eval(
+    coef: NDArray[np.float64], psi0: float, dpsi: float, psi: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Evaluate the Taylor table of :func:`wm_taylor_table` at ``psi``.
+
+    Each point uses the expansion about its nearest grid node (|ε| ≤ dpsi / 2), by
+    Horner's rule; the points must lie within the grid.
+    """
+    n = psi.shape[0]
+    out = np.empty(n)
+    order = coef.shape[1] - 1
+    inv = 1.0 / dpsi
+    last = coef.shape[0] - 1
+    for j in range(n):
+        x = (psi[j] - psi0) * inv
+        i = min(max(int(x + 0.5), 0), last)  # x >= 0 inside the grid: rounds
+        e = psi[j] - (psi0 + i * dpsi)
+        row = coef[i]
+        acc = row[order]
+        for m in range(order - 1, -1, -1):
+            acc = acc * e + row[m]
+        out[j] = acc
     return out
+
+
+@njit(cache=True)
+def rotations(
+    out: NDArray[np.float64], par: NDArray[np.float64], dt: float
+) -> NDArray[np.float64]:
+    """Total rotations of a record of :func:`rk4_run` sampled at t_j = j dt.
+
+    Rows: θ_p, θ_g [rad], ω_p, ω_g [rad/s], α_p, α_g [rad/s^2] (prescribed rotation
+    of :func:`prescribed_uniform` plus the vibration) and the dynamic transmission
+    error r_bp u_p − r_bg u_g [m], in one pass over ``out`` (rows j = 0 ... n-1).
+    """
+    n = out.shape[0]
+    pre = prescribed_uniform(par, 0.0, dt, n)
+    ratio, rbp, rbg = par[P_RATIO], par[P_RBP], par[P_RBG]
+    res = np.empty((7, n))
+    for j in range(n):
+        row = out[j]
+        th, w, alpha = pre[0, j], pre[1, j], pre[2, j]
+        res[0, j] = th + row[0]
+        res[1, j] = ratio * th + row[1]
+        res[2, j] = w + row[6]
+        res[3, j] = ratio * w + row[7]
+        res[4, j] = alpha + row[12]
+        res[5, j] = ratio * alpha + row[13]
+        res[6, j] = rbp * row[0] - rbg * row[1]
+    return res

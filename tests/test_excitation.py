@@ -8,9 +8,11 @@ import pytest
 from numpy.testing import assert_allclose
 
 from synth.excitation import (
+    BACKLASH_TAYLOR_TOL,
     Backlash,
     ManufacturingErrors,
     fractal_backlash,
+    fractal_backlash_taylor,
     fractal_backlash_uniform,
     hertz_pressure,
     roughness_normaliser,
@@ -96,6 +98,53 @@ def test_uniform_backlash_table_equals_series():
             rtol=0,
             atol=1e-16,
         )
+
+
+def test_uniform_backlash_table_any_length():
+    # the four interleaved chains and their tails: every length near a block edge
+    bl = Backlash(half_gap=20e-6, fractal_dimension=(1.2, 1.6))
+    psi0, dpsi = 3.1, 0.013
+    for n in (1, 2, 3, 4, 5, 7, 1023, 1024, 1025, 1027, 2051):
+        psi = psi0 + dpsi * np.arange(n)
+        assert_allclose(
+            fractal_backlash_uniform(psi0, dpsi, n, bl),
+            fractal_backlash(psi, bl),
+            rtol=0,
+            atol=1e-16,
+        )
+
+
+@pytest.mark.parametrize("dimension", [1.1, 1.5, 1.9, 1.9999])
+@pytest.mark.parametrize("n_terms", [1, 5, 10])
+def test_taylor_backlash_equals_series(dimension, n_terms):
+    # non-uniform angles: a run-up (quadratic), a fluctuation, and random points
+    bl = Backlash(
+        half_gap=40e-6, roughness=(1.6e-6, 0.4e-6), fractal_dimension=(dimension, 1.3)
+    )
+    t = np.linspace(-0.1, 1.05, 200_001)
+    ramp = 27 * (31.4 * t + 0.5 * 6.0 * np.maximum(t, 0) ** 2)
+    fluct = 27 * (314.0 * t + 314.0 * 0.08 * (1 - np.cos(12.0 * t)) / 12.0)
+    scattered = np.random.default_rng(7).uniform(-50.0, 900.0, 20_001)
+    for psi in (ramp, fluct, scattered):
+        direct = fractal_backlash(psi, bl, n_terms=n_terms)
+        b = fractal_backlash_taylor(psi, bl, n_terms=n_terms)
+        assert_allclose(b, direct, rtol=0, atol=BACKLASH_TAYLOR_TOL)
+    # a looser bound is honoured too (and a coarser table is used)
+    b = fractal_backlash_taylor(scattered, bl, n_terms=n_terms, tol=1e-10)
+    assert_allclose(b, fractal_backlash(scattered, bl, n_terms=n_terms), atol=1e-10)
+
+
+def test_taylor_backlash_edge_cases():
+    bl = Backlash(half_gap=20e-6)
+    assert fractal_backlash_taylor(np.zeros(0), bl).shape == (0,)
+    one = fractal_backlash_taylor(np.array([2.5]), bl)
+    assert_allclose(one, fractal_backlash(np.array([2.5]), bl), atol=1e-14)
+    flat = fractal_backlash_taylor(np.linspace(0, 10, 11), Backlash(roughness=(0, 0)))
+    assert np.all(flat == 20e-6)
+    with pytest.raises(ValueError, match="tol"):
+        fractal_backlash_taylor(np.zeros(3), bl, tol=0.0)
+    with pytest.raises(ValueError, match="finite"):
+        fractal_backlash_taylor(np.array([0.0, np.nan]), bl)
 
 
 def test_backlash_ripple_has_requested_roughness():

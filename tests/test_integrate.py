@@ -1,5 +1,6 @@
 """The compiled RK4 kernel against its Python twin and against scipy's solve_ivp."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -87,6 +88,92 @@ def test_backlash_series_matches_table():
     direct = b0 - np.sin(np.outer(t, rate)) @ amps
     assert_allclose(m.btab, direct, rtol=0, atol=1e-12)
     assert_allclose([m.backlash_at(float(t[7]))], [m.btab[7]], atol=1e-12)
+
+
+PROFILES = [
+    SpeedProfile(),
+    SpeedProfile(kind="ramp", end_rpm=700.0),
+    SpeedProfile(kind="ramp", end_rpm=450.0),
+    SpeedProfile(kind="fluctuation", fluctuation=0.1, fluctuation_hz=3.0),
+]
+
+
+@pytest.mark.parametrize("profile", PROFILES, ids=lambda p: p.kind)
+def test_prescribed_uniform_equals_model_prescribed(profile):
+    m = build_model(PAIR, speed_rpm=600, duration=0.3, fs=10_000, profile=profile)
+    n = 2 * m.n_steps + 1
+    t = m.t0 + 0.5 * m.step * np.arange(n)
+    got = K.prescribed_uniform(m.par, m.t0, 0.5 * m.step, n)
+    for row, ref in zip(got, m.prescribed(t), strict=True):
+        ref = np.broadcast_to(ref, t.shape)
+        assert_allclose(row, ref, rtol=1e-13, atol=1e-12 * np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("profile", PROFILES[1:], ids=lambda p: p.kind)
+@pytest.mark.parametrize("rpm", [300.0, 3000.0])
+def test_backlash_table_at_varying_speed_equals_series(profile, rpm):
+    from synth.excitation import BACKLASH_TAYLOR_TOL, fractal_backlash
+
+    if profile.kind == "ramp":
+        profile = SpeedProfile(kind="ramp", end_rpm=profile.end_rpm / 600 * rpm)
+    bl = Backlash(roughness=(1.6e-6, 1.6e-6), fractal_dimension=(1.5, 1.5))
+    m = build_model(
+        PAIR, speed_rpm=rpm, duration=0.4, fs=10_000, profile=profile, backlash=bl
+    )
+    t = m.t0 + 0.5 * m.step * np.arange(m.btab.size)
+    direct = fractal_backlash(
+        PAIR.z_pinion * m.prescribed(t)[0], bl, n_terms=m.wm_terms
+    )
+    # the bound of the Taylor tables, plus the mesh angle's rounding (1e-15 rel.)
+    assert_allclose(m.btab, direct, rtol=0, atol=BACKLASH_TAYLOR_TOL + 1e-17)
+    assert_allclose([m.backlash_at(float(t[7]))], [m.btab[7]], atol=1e-14)
+
+
+def python_rk4(m, n_steps):
+    """Classical RK4 in Python on the compiled rhs, exact prescribed rotation."""
+    y = m.y0.copy()
+    dy, aux = np.empty(12), np.empty(5)
+    h = m.step
+    rows = []
+
+    def f(t, y, b):
+        K.rhs(t, y, b, m.par, m.ptab, m.gtab, dy, aux)
+        return dy.copy(), aux.copy()
+
+    for n in range(n_steps + 1):
+        t = m.t0 + n * h
+        b1, b2, b4 = (m.btab[min(2 * n + i, 2 * m.n_steps)] for i in (0, 1, 2))
+        k1, a = f(t, y, b1)
+        rows.append(np.r_[y, k1[6:], a[:4], b1, a[4]])
+        if n == n_steps:
+            break
+        k2 = f(t + h / 2, y + h / 2 * k1, b2)[0]
+        k3 = f(t + h / 2, y + h / 2 * k2, b2)[0]
+        k4 = f(t + h, y + h * k3, b4)[0]
+        y = y + h / 6 * (k1 + 2 * (k2 + k3) + k4)
+    return np.array(rows)
+
+
+@pytest.mark.filterwarnings("ignore:Xu's friction fit extrapolates")
+@pytest.mark.parametrize("profile", PROFILES, ids=lambda p: p.kind)
+def test_rk4_kernel_equals_python_rk4_under_speed_profiles(profile):
+    # the kernel evaluates the prescribed rotation once per node and half step
+    # (the fluctuation's sine by rotation): the same steps as a plain RK4 loop
+    m = build_model(
+        PAIR,
+        Spall.paper(),
+        speed_rpm=900,
+        duration=0.03,
+        fs=10_000,
+        profile=profile,
+        integration=Integration(settle_time=0.0),
+    )
+    n = 300
+    ref = python_rk4(m, n)
+    out = run_model(dataclasses.replace(m, n_steps=n))
+    assert out.shape == ref.shape
+    scale = np.max(np.abs(ref), axis=0) + 1e-300
+    assert np.max(np.abs(out - ref) / scale) < 1e-9
 
 
 @pytest.mark.filterwarnings("ignore:Xu's friction fit extrapolates")
