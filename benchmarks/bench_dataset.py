@@ -111,7 +111,7 @@ def _per_run(n: int) -> dict[str, float]:
         pair,
         specs[0].spall(),
         speed_rpm=rpm,
-        duration=(pre + 10_000) / 1e4,
+        duration=sensor.total_samples(10_000) / 1e4,  # margins at both ends
         fs=1e4,
         profile=profile,
         resample=False,

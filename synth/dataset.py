@@ -34,6 +34,8 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import hashlib
+import inspect
 import math
 import os
 import platform
@@ -52,7 +54,7 @@ from numpy.typing import NDArray
 from synth import __version__, store
 from synth.params import GearPair
 from synth.plan import Plan, RunSpec, draw_runs
-from synth.sensor import Channel, SensorModel, channels_for
+from synth.sensor import FILTERS, Channel, SensorModel, channels_for
 
 __all__ = [
     "GenerationReport",
@@ -61,8 +63,10 @@ __all__ = [
     "RunSignals",
     "Simulator",
     "ToySimulator",
+    "code_fingerprint",
     "generate_dataset",
     "label_frame",
+    "physics_response",
     "resimulate",
     "simulate_physics",
 ]
@@ -117,8 +121,8 @@ def _speed_profile(spec: RunSpec, settle: float) -> tuple[float, Any]:
     """(speed_rpm at the simulator's t = 0, SpeedProfile) for a run.
 
     Ramps are laid so that the *stored* record runs from (1 -/+ v) to
-    (1 +/- v) times the mean speed, the sensor's settling prefix included
-    before it on the same line.
+    (1 +/- v) times the mean speed, the sensor's settling margins (``settle``
+    seconds before and after the record) on the same line.
     """
     from synth.dynamics import SpeedProfile
 
@@ -134,7 +138,9 @@ def _speed_profile(spec: RunSpec, settle: float) -> tuple[float, Any]:
     sign = 1.0 if kind == "ramp_up" else -1.0
     start, end = mean * (1 - sign * v), mean * (1 + sign * v)
     slope = (end - start) / spec.duration
-    return start - slope * settle, SpeedProfile(kind="ramp", end_rpm=end)
+    return start - slope * settle, SpeedProfile(
+        kind="ramp", end_rpm=end + slope * settle
+    )
 
 
 def simulate_physics(spec: RunSpec, *, rng: np.random.Generator) -> RunSignals:
@@ -158,7 +164,9 @@ def simulate_physics(spec: RunSpec, *, rng: np.random.Generator) -> RunSignals:
     Raises
     ------
     RunFailed
-        If the integration diverges (:class:`synth.dynamics.IntegrationError`).
+        If the integration diverges (:class:`synth.dynamics.IntegrationError`),
+        or the physics or the sensor model refuses the run's parameters (a
+        ``ValueError``, e.g. a spall that reaches the root fillet).
 
     Notes
     -----
@@ -170,9 +178,47 @@ def simulate_physics(spec: RunSpec, *, rng: np.random.Generator) -> RunSignals:
     drawn eccentricities, with phases and the pitch-error random walk drawn
     from ``default_rng(spec.pair_seed)`` (so the records of a progression
     share them). The dynamics run at the integrator's rate
-    (``resample=False``) for ``sensor.settle_time`` more than the record;
-    the sensor filters that, samples it at ``spec.fs`` and drops the
-    prefix.
+    (``resample=False``) for ``sensor.settle_time`` more than the record
+    at each end; the sensor filters that, samples it at ``spec.fs`` and
+    drops the margins (see :func:`physics_response`).
+    """
+    response, sensor = physics_response(spec)
+    acc = np.stack([getattr(response, c.source) for c in sensor.channels[:-1]])
+    try:
+        signals = sensor.measure(
+            acc, response.theta_p, fs_in=response.fs, n_samples=spec.n_samples, rng=rng
+        )
+    except ValueError as exc:
+        raise RunFailed(f"sensor model refused the run: {_first_line(exc)}") from exc
+    ch = sensor.channels
+    return RunSignals(signals, tuple(c.name for c in ch), tuple(c.unit for c in ch))
+
+
+def _first_line(exc: BaseException) -> str:
+    return (str(exc).splitlines() or [type(exc).__name__])[0]
+
+
+def physics_response(spec: RunSpec) -> tuple[Any, SensorModel]:
+    """Run the dynamics of one run: the response the sensor model records.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run (SI units).
+
+    Returns
+    -------
+    response : synth.dynamics.Response
+        At the integrator rate, ``sensor.settle_samples`` output samples
+        longer than the record at each end; the record starts at input
+        sample ``round(sensor.settle_samples * response.fs / spec.fs)``.
+    sensor : SensorModel
+        The run's sensor model.
+
+    Raises
+    ------
+    RunFailed
+        As :func:`simulate_physics`.
     """
     from synth.dynamics import (
         Backlash,
@@ -185,7 +231,10 @@ def simulate_physics(spec: RunSpec, *, rng: np.random.Generator) -> RunSignals:
     )
 
     pair = _gear_pair(spec.pair)
-    sensor = _sensor(spec)
+    try:
+        sensor = _sensor(spec)
+    except ValueError as exc:
+        raise RunFailed(f"sensor model refused the run: {_first_line(exc)}") from exc
     n_pre = sensor.settle_samples
     settle = n_pre / spec.fs
     start_rpm, profile = _speed_profile(spec, settle)
@@ -207,7 +256,7 @@ def simulate_physics(spec: RunSpec, *, rng: np.random.Generator) -> RunSignals:
             pair,
             spec.spall(),
             speed_rpm=start_rpm,
-            duration=(n_pre + spec.n_samples) / spec.fs,
+            duration=sensor.total_samples(spec.n_samples) / spec.fs,
             fs=spec.fs,
             load=Load(torque=spec.load_torque * ratio),
             support=replace(
@@ -227,13 +276,10 @@ def simulate_physics(spec: RunSpec, *, rng: np.random.Generator) -> RunSignals:
             resample=False,
         )
     except IntegrationError as exc:
-        raise RunFailed(str(exc).splitlines()[0]) from exc
-    acc = np.stack([getattr(response, c.source) for c in sensor.channels[:-1]])
-    signals = sensor.measure(
-        acc, response.theta_p, fs_in=response.fs, n_samples=spec.n_samples, rng=rng
-    )
-    ch = sensor.channels
-    return RunSignals(signals, tuple(c.name for c in ch), tuple(c.unit for c in ch))
+        raise RunFailed(_first_line(exc)) from exc
+    except ValueError as exc:  # the physics refuses the parameters
+        raise RunFailed(f"physics refused the run: {_first_line(exc)}") from exc
+    return response, sensor
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -286,9 +332,8 @@ class ToySimulator:
             time.sleep(self.delay)
         pair = _gear_pair(spec.pair)
         sensor = _sensor(spec)
-        n_pre = sensor.settle_samples
         fs_in = spec.fs * self.oversample
-        t = np.arange((n_pre + spec.n_samples) * self.oversample) / fs_in
+        t = np.arange(sensor.total_samples(spec.n_samples) * self.oversample) / fs_in
         theta = 2 * np.pi * spec.speed_rpm / 60.0 * t
         z = pair.z_pinion
         phases = np.random.default_rng(spec.pair_seed).uniform(0, 2 * np.pi, 8)
@@ -358,7 +403,9 @@ def label_frame(
         ``shaft_frequency_hz`` (pinion), ``gear_shaft_frequency_hz``,
         ``mesh_frequency_hz``, ``fault_frequency_hz`` (the spalled pinion's
         rotation frequency; all at the mean speed), ``n_samples``, ``channel_names`` and
-        ``channel_units`` (comma-separated), ``status``, ``failure_reason``.
+        ``channel_units`` (comma-separated), ``channel_orientations`` (where
+        each sensor sits and which way it points, joined by " | "),
+        ``status``, ``failure_reason``.
     """
     pair = plan.gear_pair()
     frame = pd.DataFrame(
@@ -383,6 +430,7 @@ def label_frame(
     frame["n_samples"] = plan.n_samples
     frame["channel_names"] = ",".join(c.name for c in channels)
     frame["channel_units"] = ",".join(c.unit for c in channels)
+    frame["channel_orientations"] = " | ".join(c.orientation for c in channels)
     frame["status"] = "pending"
     frame["failure_reason"] = ""
     return frame
@@ -431,9 +479,10 @@ def _run_block(task: _Block) -> dict[str, Any]:
             data[j] = sig
             status.append("ok")
             reason.append("")
-        except RunFailed as exc:
+        except (RunFailed, ValueError) as exc:  # a refused run never aborts a block
             status.append("failed")
-            reason.append(str(exc) or type(exc).__name__)
+            what = "" if isinstance(exc, RunFailed) else "refused: "
+            reason.append(what + (_first_line(exc) if str(exc) else type(exc).__name__))
     loc = store.Location(task.url)
     record = {
         "block": task.index,
@@ -553,6 +602,58 @@ def _simulator_id(sim: Any) -> str:
     return f"{cls.__module__}.{cls.__qualname__}"
 
 
+_NOT_SIGNAL_SOURCES = ("__init__.py", "cli.py", "store.py")
+"""synth/*.py files that do not affect a run's signals or labels."""
+
+
+def code_fingerprint(simulator: Any = None) -> dict[str, Any]:
+    """Identify the code that makes a dataset's signals, for ``--resume``.
+
+    Parameters
+    ----------
+    simulator : Simulator, optional
+        Default :class:`PhysicsSimulator`. When its class is defined
+        outside ``synth``, its module's source is hashed too.
+
+    Returns
+    -------
+    dict
+        ``gearspall_version``; ``sources_sha256``, the SHA-256 of every
+        ``synth/*.py`` file except ``__init__``, ``cli`` and ``store``
+        (name and bytes, in name order: the physics, the sensor model, the
+        plan and this module) plus the simulator's own module; and the
+        versions of numpy, scipy and numba, which can change the last bits
+        of a signal too. Two datasets with the same fingerprint, plan and
+        seed hold the same signals.
+    """
+    import numba
+    import scipy
+
+    sim = PhysicsSimulator() if simulator is None else simulator
+    package = os.path.dirname(os.path.abspath(__file__))
+    paths = sorted(
+        os.path.join(package, f)
+        for f in os.listdir(package)
+        if f.endswith(".py") and f not in _NOT_SIGNAL_SOURCES
+    )
+    with contextlib.suppress(TypeError, OSError):
+        own = inspect.getsourcefile(type(sim))
+        if own is not None and os.path.dirname(os.path.abspath(own)) != package:
+            paths.append(os.path.abspath(own))
+    digest = hashlib.sha256()
+    for path in paths:
+        digest.update(os.path.basename(path).encode() + b"\0")
+        with open(path, "rb") as f:
+            digest.update(f.read())
+    return {
+        "gearspall_version": __version__,
+        "sources_sha256": digest.hexdigest(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+    }
+
+
 def _default_workers() -> int:
     try:
         return len(os.sched_getaffinity(0))
@@ -580,6 +681,7 @@ def _manifest(
         "status": "partial",
         "seed": seed,
         "simulator": _simulator_id(simulator),
+        "code": code_fingerprint(simulator),
         "plan": plan.to_dict(),
         "n_runs": n_records,
         "n_channels": len(channels),
@@ -597,6 +699,11 @@ def _manifest(
             }
             for c in channels
         ],
+        "sensor": {
+            "filters": dict(FILTERS),
+            "tach": "rising edge through 2.5 V at pinion angle 0 (tooth 0 enters "
+            "mesh); the accelerometers are not delayed against it",
+        },
         "files": {"signals": f"{store.SIGNALS}/{store.ARRAY}", "labels": store.LABELS},
         "versions": {
             "python": platform.python_version(),
@@ -607,6 +714,16 @@ def _manifest(
         },
         "counts": {},
     }
+
+
+def _code_summary(code: Any) -> str:
+    if not isinstance(code, Mapping):
+        return "no code fingerprint"
+    return (
+        f"gearspall {code.get('gearspall_version')}, sources "
+        f"{str(code.get('sources_sha256'))[:12]}, numpy {code.get('numpy')}, "
+        f"scipy {code.get('scipy')}, numba {code.get('numba')}"
+    )
 
 
 def _finalize(
@@ -680,10 +797,12 @@ def generate_dataset(
         A Dask scheduler address (or client): blocks run on its workers,
         which write to ``out`` directly (it must be reachable from them).
     resume : bool, default False
-        Complete the partial dataset at ``out`` (same plan, seed and
-        simulator); a complete one is left as it is.
+        Complete the partial dataset at ``out`` (same plan, seed, simulator
+        and simulator code, :func:`code_fingerprint`); a complete one is
+        left as it is, its files untouched. Nothing at ``out`` is an error.
     overwrite : bool, default False
-        Replace an existing dataset at ``out``.
+        Replace an existing dataset at ``out``: only its own entries are
+        deleted (other files stay), and only once every argument is checked.
     simulator : Simulator, optional
         Default :class:`PhysicsSimulator`.
     progress : bool, default False
@@ -696,8 +815,10 @@ def generate_dataset(
     Raises
     ------
     ValueError
-        A bad plan or argument, or ``out`` is not empty and neither
-        ``resume`` nor ``overwrite`` is given; raised before any work.
+        A bad plan or argument, ``out`` is not empty and neither ``resume``
+        nor ``overwrite`` is given, nothing to resume, or a resume across a
+        change of plan, seed or simulator code; raised before anything is
+        removed or written.
     OSError
         ``out`` cannot be written.
     """
@@ -707,27 +828,32 @@ def generate_dataset(
     sim: Simulator = PhysicsSimulator() if simulator is None else simulator
     loc = store.Location(out)
     existing = None
-    if not loc.is_empty():
+    if resume:
+        if loc.is_empty():
+            raise ValueError(f"nothing to resume at {loc.url}: it holds no dataset")
+        if not loc.is_dataset():
+            raise ValueError(f"cannot resume {loc.url}: it is not a gearspall dataset")
+        existing = loc.read_json(store.MANIFEST)
+    elif not loc.is_empty():
         if not loc.is_dataset():
             raise ValueError(
                 f"{loc.url} is not empty and is not a gearspall dataset; "
                 "refusing to write into it"
             )
-        if overwrite:
-            loc.remove_all()
-        elif resume:
-            existing = loc.read_json(store.MANIFEST)
-        else:
+        if not overwrite:
             raise ValueError(
                 f"{loc.url} already holds a dataset: pass --resume to "
                 "complete it or --overwrite to replace it"
             )
+    # everything is checked before anything is removed or written
     if existing is not None:
         if plan is None:
             plan = Plan.from_dict(existing["plan"])
         seed = existing["seed"] if seed is None else seed
     plan = Plan.default() if plan is None else plan
     if n is not None:
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise ValueError(f"n must be an integer >= 0, got {n!r}")
         plan = replace(plan, n_runs=n)
     master = seed if seed is not None else (plan.seed if plan.seed is not None else 0)
     if isinstance(master, bool) or not isinstance(master, int) or master < 0:
@@ -741,6 +867,13 @@ def generate_dataset(
     labels = label_frame(specs, plan, channels)
     fresh = _manifest(plan, master, channels, sim, len(specs))
     if existing is not None:
+        if existing.get("code") != fresh["code"]:
+            raise ValueError(
+                f"cannot resume {loc.url}: it was written by other simulator code "
+                f"({_code_summary(existing.get('code'))}; this is "
+                f"{_code_summary(fresh['code'])}), so its runs would mix versions; "
+                "regenerate it with --overwrite"
+            )
         for key in ("plan", "seed", "simulator", "n_runs", "channels"):
             if existing.get(key) != fresh[key]:
                 raise ValueError(
@@ -749,6 +882,8 @@ def generate_dataset(
                     "--seed, or --overwrite)"
                 )
     manifest = fresh if existing is None else existing
+    if overwrite and existing is None and loc.is_dataset():
+        store.remove_dataset(loc)  # only the dataset's own entries
     if not store.laid_out(loc):
         store.create(
             loc,
@@ -797,6 +932,19 @@ def generate_dataset(
             if n_failed[0]:
                 bar.set_postfix(failed=n_failed[0])
 
+    if not tasks and manifest.get("status") == "complete":
+        counts = manifest["counts"]  # nothing to do: leave the files as they are
+        return GenerationReport(
+            url=loc.url,
+            status="complete",
+            n_runs=counts["runs"],
+            n_ok=counts["ok"],
+            n_failed=counts["failed"],
+            n_pending=counts["pending"],
+            blocks_written=0,
+            seconds=time.perf_counter() - t_start,
+            failures=tuple((f["run_id"], f["reason"]) for f in manifest["failures"]),
+        )
     try:
         if not tasks:
             pass

@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from synth.params import GearPair, Spall
+from synth.sensor import UNITS
 
 __all__ = [
     "DESIGNS",
@@ -76,6 +77,8 @@ FORMAT_VERSION = 1
 
 _PROGRESSION_STREAM = 0x7FFF_0001
 _DESIGN_STREAM = 0x7FFF_0002
+_REDRAW_STREAM = 0x7FFF_0003
+_MAX_REDRAWS = 64
 
 
 # --------------------------------------------------------------------------- #
@@ -93,7 +96,7 @@ class Fixed:
 
     def to_toml(self, scale: float) -> Any:
         """Return the TOML form, in the plan file's unit (SI value / ``scale``)."""
-        return _unscale(self.value, scale)
+        return _to_file(self.value, scale)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -113,7 +116,7 @@ class Uniform:
 
     def to_toml(self, scale: float) -> dict[str, list[float]]:
         """Return the TOML form, in the plan file's unit."""
-        return {"uniform": [_unscale(self.low, scale), _unscale(self.high, scale)]}
+        return {"uniform": [_to_file(self.low, scale), _to_file(self.high, scale)]}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -133,7 +136,7 @@ class LogUniform:
 
     def to_toml(self, scale: float) -> dict[str, list[float]]:
         """Return the TOML form, in the plan file's unit."""
-        return {"log_uniform": [_unscale(self.low, scale), _unscale(self.high, scale)]}
+        return {"log_uniform": [_to_file(self.low, scale), _to_file(self.high, scale)]}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -162,7 +165,7 @@ class Choice:
     def to_toml(self, scale: float) -> dict[str, list[Any]]:
         """Return the TOML form, in the plan file's unit."""
         out: dict[str, list[Any]] = {
-            "choice": [_unscale(v, scale) for v in self.values]
+            "choice": [_to_file(v, scale) for v in self.values]
         }
         if self.weights is not None:
             out["weights"] = list(self.weights)
@@ -173,10 +176,52 @@ Distribution = Fixed | Uniform | LogUniform | Choice
 
 
 def _unscale(value: Any, scale: float) -> Any:
-    """SI value to the plan file's unit, rounded to 12 digits so files stay tidy."""
+    """SI value in the plan file's unit, rounded to 12 digits, for messages only."""
     if isinstance(value, str | int) or scale == 1.0:
         return value
     return float(f"{value / scale:.12g}")
+
+
+_SI = "si"
+"""Key of the exact form ``{si = value}`` of a number (SI units) in a plan file."""
+
+
+def _to_file(value: Any, scale: float) -> Any:
+    """SI value to the plan file's unit, exactly: ``_from_file`` gives it back.
+
+    The shortest number ``y`` near ``value / scale`` with ``y * scale ==
+    value`` (bit for bit); a few percent of floats have no such ``y`` (the
+    product skips them), and those are written as ``{si = value}``.
+    """
+    if isinstance(value, str | int) or scale == 1.0 or not math.isfinite(value):
+        return value
+    y0 = value / scale
+    candidates, up, down = [y0], y0, y0
+    for _ in range(8):
+        up, down = math.nextafter(up, math.inf), math.nextafter(down, -math.inf)
+        candidates += [up, down]
+    exact = [y for y in candidates if y * scale == value]
+    if not exact:
+        return {_SI: value}
+    return min(exact, key=lambda y: (len(repr(y)), abs(y - y0)))
+
+
+def _is_si(value: Any) -> bool:
+    return (
+        isinstance(value, Mapping) and list(value) == [_SI] and _is_number(value[_SI])
+    )
+
+
+def _is_quantity(value: Any) -> bool:
+    """Whether ``value`` is a number in the file's unit or the form ``{si = value}``."""
+    return _is_number(value) or _is_si(value)
+
+
+def _from_file(value: Any, scale: float) -> float:
+    """Convert a plan-file number (or ``{si = value}``) to SI units."""
+    if _is_si(value):
+        return float(value[_SI])
+    return float(value) * scale
 
 
 # --------------------------------------------------------------------------- #
@@ -479,7 +524,7 @@ _TOP_KEYS = (
 )
 _EXTRA_SECTION_KEYS = {"sensor": ("unit",)}
 _TABLES = ("cells", "spall_levels", "progressions", "severity")
-SENSOR_UNITS = ("m/s^2", "g")
+SENSOR_UNITS = UNITS  # defined once, in synth.sensor
 
 
 def _err(msg: str) -> ValueError:
@@ -499,6 +544,24 @@ def _is_number(value: Any) -> bool:
 def _suggest(key: str, known: Sequence[str]) -> str:
     close = difflib.get_close_matches(key, list(known), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _spall_refusal(pair: GearPair, spall: Spall | Mapping[str, Any]) -> str | None:
+    """Why the physics refuses a spall on ``pair`` (None if it accepts it).
+
+    ``spall`` is a :class:`~synth.params.Spall` or its keyword arguments.
+    """
+    from synth.stiffness import check_spall_fits
+
+    try:
+        if not isinstance(spall, Spall):
+            spall = Spall(**spall)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            check_spall_fits(pair, spall)
+    except ValueError as exc:
+        return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return None
 
 
 # --------------------------------------------------------------------------- #
@@ -745,6 +808,7 @@ class Plan:
             _check_distribution(PARAMETERS[name], dist)
         self._check_cells()
         self._check_severity()
+        self._check_sensor()
         self._check_spall_fit()
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -827,6 +891,19 @@ class Plan:
         if not all(isinstance(n, str) and n for n in self.severity_names):
             raise _err("severity.names must be non-empty strings")
 
+    def _check_sensor(self) -> None:
+        # The sensor filters at the simulator's rate (the physics: many times
+        # fs_hz; the toy simulator: 4 x) and needs the resonance below 0.45 x
+        # that rate; below fs_hz it is always so, and a resonance above the
+        # sampling rate leaves nothing in the record but a flat skirt.
+        _, f_hi = self._support("resonance_frequency")
+        if f_hi >= self.fs:
+            raise _err(
+                f"sensor.resonance_hz up to {_fmt(f_hi)} is not below fs_hz = "
+                f"{_fmt(self.fs)} Hz: the transfer-path resonance must lie below "
+                f"the sampling rate; lower it or raise fs_hz"
+            )
+
     def _support(self, name: str) -> tuple[Any, Any]:
         dist = self.parameters.get(name)
         if dist is None:
@@ -879,6 +956,60 @@ class Plan:
                     f"reaches x = {x_end / _MM:.6g} mm, but the active flank spans "
                     f"x = {x_lo / _MM:.5g}..{x_hi / _MM:.5g} mm"
                 )
+        self._check_spall_corners(pair)
+
+    def _corner_sizes(self) -> list[tuple[float, float, float, str]]:
+        """(width, length, depth, what) of the extreme spall sizes of the plan."""
+        out = [
+            (lv.width, lv.length, lv.depth, "spall level") for lv in self.spall_levels
+        ]
+        if self.progressions is not None:
+            for s, what in (
+                (self.progressions.start, "progressions.start"),
+                (self.progressions.end, "progressions.end"),
+            ):
+                out.append((s.width, s.length, s.depth, what))
+        if not self.spall_levels and self.n_runs > 0 and self.healthy_fraction < 1.0:
+            _, l_hi = self._support("spall_length")  # longer only leaves less face
+            for w in sorted(set(self._support("spall_width"))):
+                if "spall_depth_ratio" in self.parameters:
+                    depths = [r * 0.5 * w for r in self._support("spall_depth_ratio")]
+                else:
+                    depths = [min(h, 0.5 * w) for h in self._support("spall_depth")]
+                out += [(w, l_hi, h, "spall") for h in sorted(set(depths))]
+        return out
+
+    def _check_spall_corners(self, pair: GearPair) -> None:
+        """Refuse the plan unless the physics accepts its extreme spalls.
+
+        :func:`synth.stiffness.check_spall_fits` (root fillet, the whole face
+        width opened, ...) on every corner of the size x position ranges;
+        draws inside the ranges are checked again one by one in
+        :func:`draw_runs`.
+        """
+        xs = sorted(set(self._support("spall_x_start")))
+        angles = sorted(set(self._support("spall_angle")))
+        tooth = int(self._support("spall_tooth")[1])
+        for w, length, h, what in self._corner_sizes():
+            for x0, a in itertools.product(xs, angles):
+                reason = _spall_refusal(
+                    pair,
+                    dict(
+                        width=w,
+                        length=length,
+                        depth=h,
+                        angle=a,
+                        x_start=x0,
+                        tooth=tooth,
+                    ),
+                )
+                if reason is not None:
+                    raise _err(
+                        f"{what} {w / _MM:.6g} x {length / _MM:.6g} x {h / _MM:.6g} "
+                        f"mm at spall.x_start_mm {x0 / _MM:.6g}, spall.angle_deg "
+                        f"{math.degrees(a):.6g} (an extreme of the plan's ranges) "
+                        f"cannot be simulated: {reason}; narrow the spall ranges"
+                    )
 
     # -- derived ------------------------------------------------------------
     @property
@@ -1026,7 +1157,7 @@ class Plan:
                 "end": _size_to_toml(pr.end),
             }
         out["severity"] = {
-            "bins_mm3": [_unscale(b, _MM**3) for b in self.severity_bins],
+            "bins_mm3": [_to_file(b, _MM**3) for b in self.severity_bins],
             "names": list(self.severity_names),
         }
         return out
@@ -1039,9 +1170,9 @@ def _plan_from_kwargs(kwargs: dict[str, Any]) -> Plan:
 
 def _size_to_toml(s: SpallSize) -> dict[str, float]:
     return {
-        "width_mm": _unscale(s.width, _MM),
-        "length_mm": _unscale(s.length, _MM),
-        "depth_mm": _unscale(s.depth, _MM),
+        "width_mm": _to_file(s.width, _MM),
+        "length_mm": _to_file(s.length, _MM),
+        "depth_mm": _to_file(s.depth, _MM),
     }
 
 
@@ -1055,12 +1186,12 @@ def _parse_size(value: Any, where: str) -> SpallSize:
     for k in keys:
         if k not in value:
             raise _err(f"{where} needs {k}")
-        if not _is_number(value[k]):
+        if not _is_quantity(value[k]):
             raise _err(f"{where}.{k} must be a number, got {value[k]!r}")
     return SpallSize(
-        width=value["width_mm"] * _MM,
-        length=value["length_mm"] * _MM,
-        depth=value["depth_mm"] * _MM,
+        width=_from_file(value["width_mm"], _MM),
+        length=_from_file(value["length_mm"], _MM),
+        depth=_from_file(value["depth_mm"], _MM),
     )
 
 
@@ -1116,9 +1247,9 @@ def _parse_table(key: str, value: Any) -> dict[str, Any]:
     out = {}
     if "bins_mm3" in value:
         bins = value["bins_mm3"]
-        if not isinstance(bins, list) or not all(_is_number(b) for b in bins):
+        if not isinstance(bins, list) or not all(_is_quantity(b) for b in bins):
             raise _err(f"severity.bins_mm3 must be an array of numbers, got {bins!r}")
-        out["severity_bins"] = tuple(b * _MM**3 for b in bins)
+        out["severity_bins"] = tuple(_from_file(b, _MM**3) for b in bins)
     if "names" in value:
         if not isinstance(value["names"], list):
             raise _err("severity.names must be an array of strings")
@@ -1143,7 +1274,7 @@ def _parse_distribution(p: Parameter, spec: Any) -> Distribution:
             f"{p.key} must be a number or a distribution table like {shape}, "
             f"got the text {spec!r}"
         )
-    if _is_number(spec):
+    if _is_quantity(spec):
         return Fixed(value=_scale(p, spec))
     if isinstance(spec, list):
         raise _err(f"{p.key}: write a list of values as {{choice = {spec!r}}}")
@@ -1169,8 +1300,8 @@ def _parse_distribution(p: Parameter, spec: Any) -> Distribution:
     if kind == "choice":
         if not isinstance(arg, list) or not arg:
             raise _err(f"{p.key}.choice must be a non-empty array, got {arg!r}")
-        if p.choices is None and not all(_is_number(v) for v in arg):
-            bad = next(v for v in arg if not _is_number(v))
+        if p.choices is None and not all(_is_quantity(v) for v in arg):
+            bad = next(v for v in arg if not _is_quantity(v))
             raise _err(f"{p.key}.choice must hold numbers, got {bad!r}")
         values = tuple(v if isinstance(v, str) else _scale(p, v) for v in arg)
         weights = spec.get("weights")
@@ -1182,7 +1313,7 @@ def _parse_distribution(p: Parameter, spec: Any) -> Distribution:
     if (
         not isinstance(arg, list)
         or len(arg) != 2
-        or not all(_is_number(v) for v in arg)
+        or not all(_is_quantity(v) for v in arg)
     ):
         raise _err(f"{p.key}.{kind} must be [low, high] (two numbers), got {arg!r}")
     lo, hi = (_scale(p, v) for v in arg)
@@ -1191,10 +1322,10 @@ def _parse_distribution(p: Parameter, spec: Any) -> Distribution:
     )
 
 
-def _scale(p: Parameter, v: float) -> float | int:
-    if p.integer:
+def _scale(p: Parameter, v: Any) -> float | int:
+    if p.integer and not _is_si(v):
         return v
-    return float(v) * p.scale
+    return _from_file(v, p.scale)
 
 
 def _check_value(p: Parameter, v: Any, *, where: str | None = None) -> None:
@@ -1620,12 +1751,27 @@ def draw_runs(plan: Plan, seed: int | None = None) -> list[RunSpec]:
     children = np.random.SeedSequence(master).spawn(plan.n_records)
     seeds = [_run_seeds(c) for c in children]
     dims = _dimensions(plan)
+    spall_dims = [k for k, (what, _) in enumerate(dims) if what in _SPALL_DIMS]
+    pair = plan.gear_pair()
     n = plan.n_runs
     u = _design(plan, master, n, [s[2] for s in seeds[:n]], len(dims))
-    runs = [
-        _spec(plan, i, seeds[i][0], seeds[i][1], _assign(plan, {}, dims, u[i]), None)
-        for i in range(n)
-    ]
+    runs = []
+    for i in range(n):
+        point = u[i]
+        redraw = None
+        for _ in range(_MAX_REDRAWS):
+            spec = _spec(
+                plan, i, seeds[i][0], seeds[i][1], _assign(plan, {}, dims, point), None
+            )
+            if not spec.spalled or _spall_refusal(pair, spec.spall()) is None:
+                break
+            if redraw is None:  # the run's own stream, apart from its noise
+                redraw = np.random.default_rng([seeds[i][0], _REDRAW_STREAM])
+            point = point.copy()
+            point[spall_dims] = redraw.random(len(spall_dims))
+        else:
+            raise _too_many_refusals(pair, spec)
+        runs.append(spec)
     pr = plan.progressions
     if pr is not None:
         prog_dims = [d for d in dims if d[0] not in ("healthy", "level")]
@@ -1633,15 +1779,40 @@ def draw_runs(plan: Plan, seed: int | None = None) -> list[RunSpec]:
         for k in range(pr.count):
             pss = np.random.SeedSequence(master, spawn_key=(_PROGRESSION_STREAM, k))
             _, pair_seed, prng = _run_seeds(pss)
-            v = _assign(
-                plan, {"progression": k}, prog_dims, prng.random(len(prog_dims))
-            )
-            for step in range(pr.records):
-                size = pr.size(step)
-                vals = {**v, "spalled": size is not None, "progression_step": step}
-                runs.append(_spec(plan, i, seeds[i][0], pair_seed, vals, size))
-                i += 1
+            for _ in range(_MAX_REDRAWS):  # every record's spall must be accepted
+                v = _assign(
+                    plan, {"progression": k}, prog_dims, prng.random(len(prog_dims))
+                )
+                records = []
+                for step in range(pr.records):
+                    size = pr.size(step)
+                    vals = {**v, "spalled": size is not None, "progression_step": step}
+                    records.append(
+                        _spec(plan, i + step, seeds[i + step][0], pair_seed, vals, size)
+                    )
+                bad = [
+                    r
+                    for r in records
+                    if r.spalled and _spall_refusal(pair, r.spall()) is not None
+                ]
+                if not bad:
+                    break
+            else:
+                raise _too_many_refusals(pair, bad[0])
+            runs.extend(records)
+            i += pr.records
     return runs
+
+
+_SPALL_DIMS = ("level", *_SPALL_FIELDS, "spall_angle", "spall_x_start", "spall_tooth")
+
+
+def _too_many_refusals(pair: GearPair, spec: RunSpec) -> ValueError:
+    return _err(
+        f"{_MAX_REDRAWS} spall draws in a row for run {spec.run_id} cannot be "
+        f"simulated (last: {_spall_refusal(pair, spec.spall())}); most of the "
+        f"plan's spall ranges are refused by the physics, narrow them"
+    )
 
 
 def label_fields() -> tuple[str, ...]:

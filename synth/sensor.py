@@ -8,10 +8,19 @@ here in this order (:func:`measure`):
    form a structural resonance: a base-excited single-degree-of-freedom
    transmissibility (:func:`transfer_path_sos`), applied at the integrator
    rate so that no content above the output Nyquist frequency is folded.
-2. **Anti-aliasing and sampling.** A causal elliptic low-pass, flat to
-   0.4 fs and 80 dB down from fs/2 (:func:`anti_alias_sos`), then sampling
-   at the output rate (every k-th sample for an integer rate ratio, linear
-   interpolation otherwise).
+   It is causal, like the structure it models: its phase lag is physics.
+2. **Anti-aliasing and sampling.** A **zero-phase** elliptic low-pass,
+   flat within 0.1 dB to 0.4 fs and at least 80 dB down from fs/2
+   (:func:`anti_alias_sos` applied forward and backward by
+   :func:`anti_alias`), then sampling at the output rate (every k-th sample
+   for an integer rate ratio, linear interpolation otherwise). Being
+   zero-phase, it adds no delay: the accelerometers stay aligned with the
+   tach, which matters for synchronous averaging and angle-domain work (a
+   causal order-10 elliptic filter would delay 300-2000 Hz by about
+   0.23 ms, some 4 degrees of pinion at 3000 rpm). A real DAQ's
+   linear-phase decimator has a constant delay that its driver removes;
+   this is that, without the residual. It needs a settling margin at both
+   ends of the record (:class:`SensorModel`).
 3. **Noise.** White Gaussian noise per channel at a signal-to-noise ratio
    relative to that channel's own noise-free power (:func:`add_noise`).
 4. **Tach.** A once-per-revolution 0-5 V pulse whose rising edge crosses
@@ -36,11 +45,15 @@ from scipy import signal
 __all__ = [
     "ACCELEROMETERS",
     "CHANNELS",
+    "FILTERS",
     "STANDARD_GRAVITY",
+    "UNITS",
     "Channel",
     "SensorModel",
     "add_noise",
+    "anti_alias",
     "anti_alias_sos",
+    "check_unit",
     "measure",
     "sample",
     "tach_signal",
@@ -49,6 +62,26 @@ __all__ = [
 
 STANDARD_GRAVITY = 9.80665
 """Standard gravity, for signals stored in g [m/s^2]."""
+
+UNITS = ("m/s^2", "g")
+"""Units the accelerometer channels can be stored in (the only definition)."""
+
+FILTERS = {
+    "transfer_path": "causal base-excited SDOF resonance at the integrator rate "
+    "(physical phase lag kept)",
+    "anti_alias": "zero-phase elliptic low-pass (forward-backward, "
+    "scipy.signal.sosfiltfilt): flat within 0.1 dB to 0.4 fs, >= 80 dB down from "
+    "fs/2, no delay between accelerometers and tach",
+}
+"""What the sensor model does to the accelerometer signals (for the manifest)."""
+
+
+def check_unit(unit: str) -> None:
+    """Raise a one-line ``ValueError`` unless ``unit`` is one of :data:`UNITS`."""
+    if unit not in UNITS:
+        raise ValueError(
+            f"unit must be one of {', '.join(repr(u) for u in UNITS)}, got {unit!r}"
+        )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -116,9 +149,8 @@ CHANNELS: tuple[Channel, ...] = (*ACCELEROMETERS, TACH)
 
 
 def channels_for(unit: str) -> tuple[Channel, ...]:
-    """Return :data:`CHANNELS` with the accelerometers in ``unit`` ("m/s^2" or "g")."""
-    if unit not in ("m/s^2", "g"):
-        raise ValueError(f"unit must be 'm/s^2' or 'g', got {unit!r}")
+    """Return :data:`CHANNELS` with the accelerometers in ``unit`` (:data:`UNITS`)."""
+    check_unit(unit)
     return (*(replace(c, unit=unit) for c in ACCELEROMETERS), TACH)
 
 
@@ -187,7 +219,10 @@ def anti_alias_sos(
     ripple_db: float = 0.1,
     attenuation_db: float = 80.0,
 ) -> NDArray[np.float64]:
-    """Causal elliptic anti-aliasing low-pass before sampling at ``fs_out``.
+    """Elliptic anti-aliasing low-pass before sampling at ``fs_out``, one pass.
+
+    :func:`anti_alias` applies it forward and backward (zero phase); the
+    specification below is that of the applied, two-pass response.
 
     Parameters
     ----------
@@ -200,9 +235,11 @@ def anti_alias_sos(
     stopband : float, default 0.5
         Stopband edge as a fraction of ``fs_out`` [-] (0.5: Nyquist).
     ripple_db : float, default 0.1
-        Largest passband ripple [dB].
+        Largest passband ripple of the two-pass response [dB]; each pass
+        gets half.
     attenuation_db : float, default 80.0
-        Smallest stopband attenuation [dB].
+        Smallest stopband attenuation [dB], met by each pass (the two-pass
+        response is twice as far down).
 
     Returns
     -------
@@ -213,7 +250,7 @@ def anti_alias_sos(
     Like the digital filter of a sigma-delta DAQ: flat within 0.1 dB to
     0.4 fs_out and at least 80 dB down from the output Nyquist frequency on,
     so nothing folds back into the band (order from
-    :func:`scipy.signal.ellipord`, 9-10 here).
+    :func:`scipy.signal.ellipord`, made odd for unit gain at 0 Hz: 11 here).
     """
     if not (0 < fs_out <= fs_in):
         raise ValueError(
@@ -225,10 +262,33 @@ def anti_alias_sos(
             f"{passband!r}, {stopband!r}"
         )
     wp, ws = passband * fs_out, stopband * fs_out
-    order, wn = signal.ellipord(wp, ws, ripple_db, attenuation_db, fs=fs_in)
+    rp = 0.5 * ripple_db  # per pass: forward-backward squares the magnitude
+    order, wn = signal.ellipord(wp, ws, rp, attenuation_db, fs=fs_in)
+    order += 1 - order % 2  # odd: unit gain at 0 Hz (the ripple dips below it)
     return signal.ellip(
-        order, ripple_db, attenuation_db, wn, btype="low", output="sos", fs=fs_in
+        order, rp, attenuation_db, wn, btype="low", output="sos", fs=fs_in
     )
+
+
+def anti_alias(x: ArrayLike, fs_in: float, fs_out: float) -> NDArray[np.float64]:
+    """Zero-phase anti-aliasing of ``x`` (..., n) before sampling at ``fs_out``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., n)
+        Signal at ``fs_in`` [any unit].
+    fs_in, fs_out : float
+        Its rate and the output rate [Hz].
+
+    Returns
+    -------
+    ndarray, shape (..., n)
+        ``x`` through :func:`anti_alias_sos` forward and backward
+        (:func:`scipy.signal.sosfiltfilt`): no delay at any frequency,
+        magnitude squared. The ends see start-up transients; keep a margin
+        of settled samples at both ends.
+    """
+    return signal.sosfiltfilt(anti_alias_sos(fs_in, fs_out), x, axis=-1)
 
 
 def sample(
@@ -378,10 +438,12 @@ def measure(
     rng : numpy.random.Generator
         Source of the noise.
     unit : {"m/s^2", "g"}, default "m/s^2"
-        Unit of the stored accelerations.
+        Unit of the stored accelerations (:data:`UNITS`).
     skip : int, default 0
         Input samples to drop first, so that the filters' start-up
-        transients stay out of the record [-].
+        transients stay out of the record [-]. The input should also run
+        on for a margin after the record: the zero-phase anti-alias filter
+        sees the end of the input too.
 
     Returns
     -------
@@ -391,7 +453,7 @@ def measure(
     Examples
     --------
     >>> fs_in, fs = 80_000.0, 10_000.0
-    >>> t = np.arange(8_800) / fs_in
+    >>> t = np.arange(9_600) / fs_in
     >>> acc = np.tile(np.sin(2 * np.pi * 270 * t), (4, 1))
     >>> out = measure(acc, 2 * np.pi * 10 * t, fs_in=fs_in, fs=fs, n_samples=1000,
     ...               resonance_frequency=3e3, resonance_damping=0.05, snr_db=np.inf,
@@ -399,6 +461,7 @@ def measure(
     >>> out.shape, out.dtype, round(float(out[0].std() * np.sqrt(2)), 2)
     ((5, 1000), dtype('float32'), 1.01)
     """
+    check_unit(unit)
     acc = np.asarray(acceleration, dtype=np.float64)
     theta = np.asarray(theta_p, dtype=np.float64)
     if acc.ndim != 2 or acc.shape[0] != len(ACCELEROMETERS):
@@ -408,13 +471,11 @@ def measure(
             f"theta_p must have shape ({acc.shape[-1]},), got {theta.shape}"
         )
     path = transfer_path_sos(resonance_frequency, resonance_damping, fs_in)
-    aa = anti_alias_sos(fs_in, fs)
-    filtered = signal.sosfilt(np.vstack([path, aa]), acc, axis=-1)
+    structural = signal.sosfilt(path, acc, axis=-1)  # causal: physics
+    filtered = anti_alias(structural, fs_in, fs)  # zero phase: no delay
     out = sample(filtered, fs_in, fs, n_samples, start=skip)
     if unit == "g":
         out = out / STANDARD_GRAVITY
-    elif unit != "m/s^2":
-        raise ValueError(f"unit must be 'm/s^2' or 'g', got {unit!r}")
     out = add_noise(out, snr_db, rng)
     tach = tach_signal(sample(theta[np.newaxis], fs_in, fs, n_samples, start=skip)[0])
     return np.vstack([out, tach]).astype(np.float32)
@@ -437,8 +498,9 @@ class SensorModel:
     unit : {"m/s^2", "g"}, default "m/s^2"
         Unit of the stored accelerations.
     settle_time : float, default 0.02
-        Extra simulated time before the record, dropped after filtering so
-        that filter start-up transients do not enter it [s].
+        Extra simulated time before the record, and again after it, dropped
+        after filtering so that filter transients do not enter it (the
+        zero-phase anti-alias filter runs backward from the end too) [s].
     """
 
     fs: float
@@ -451,8 +513,7 @@ class SensorModel:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.fs) and self.fs > 0):
             raise ValueError(f"fs must be > 0, got {self.fs!r}")
-        if self.unit not in ("m/s^2", "g"):
-            raise ValueError(f"unit must be 'm/s^2' or 'g', got {self.unit!r}")
+        check_unit(self.unit)
         if not (0 < self.resonance_damping < 1):
             raise ValueError(
                 f"resonance_damping must be in (0, 1), got {self.resonance_damping!r}"
@@ -470,6 +531,10 @@ class SensorModel:
         """Output samples of :attr:`settle_time`, rounded up [-]."""
         return math.ceil(self.settle_time * self.fs - 1e-9)
 
+    def total_samples(self, n_samples: int) -> int:
+        """Output samples to simulate for a record of ``n_samples``: both margins."""
+        return 2 * self.settle_samples + n_samples
+
     def measure(
         self,
         acceleration: ArrayLike,
@@ -482,7 +547,8 @@ class SensorModel:
         """Apply :func:`measure`, dropping the first :attr:`settle_samples` outputs.
 
         ``acceleration`` and ``theta_p`` must cover ``settle_samples +
-        n_samples`` output samples.
+        n_samples`` output samples, and should cover :attr:`total_samples`
+        (a settling margin after the record too).
         """
         skip = round(self.settle_samples * fs_in / self.fs)
         return measure(

@@ -33,8 +33,8 @@ import math
 import os
 import shutil
 import uuid
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import fsspec
@@ -150,12 +150,18 @@ class Location:
             os.path.basename(q.rstrip("/")) for q in self.fs.ls(p, detail=False)
         )
 
-    def remove_all(self) -> None:
-        """Delete the root and everything in it."""
+    def remove(self, *parts: str) -> None:
+        """Delete a file or directory under the root (nothing if absent)."""
+        p = self.path(*parts)
+        if not self.fs.exists(p):
+            return
         if self.local:
-            shutil.rmtree(self.root, ignore_errors=False)
+            if os.path.isdir(p):
+                shutil.rmtree(p)
+            else:
+                os.unlink(p)
         else:
-            self.fs.rm(self.root, recursive=True)
+            self.fs.rm(p, recursive=True)
 
     def zarr_store(self, *, read_only: bool = False) -> zarr.abc.store.Store:
         """Return the Zarr store of ``signals.zarr``."""
@@ -210,6 +216,27 @@ def create(
         attributes=attributes,
     )
     write_labels(loc, labels)
+
+
+OWN_ENTRIES = (SIGNALS, LABELS, BLOCKS)
+"""A dataset's own entries besides its manifest; nothing else is ever deleted."""
+
+
+def remove_dataset(loc: Location) -> None:
+    """Delete a dataset's own entries, keeping anything else in its directory.
+
+    Removes ``signals.zarr``, ``labels.parquet``, ``blocks/``, left-over
+    ``*.partial`` temporary files of the atomic writes, and last the
+    manifest (so an interrupted removal is still a dataset, and can be
+    removed again). Files a user put into the directory stay.
+    """
+    for name in OWN_ENTRIES:
+        loc.remove(name)
+    own = (MANIFEST, LABELS)
+    for name in loc.listdir():
+        if name.endswith(".partial") and name.startswith(own):
+            loc.remove(name)
+    loc.remove(MANIFEST)
 
 
 def laid_out(loc: Location) -> bool:
@@ -280,10 +307,16 @@ class Split:
     train, validation, test : ndarray of int
         Run ids [-].
     by : str
-        How the split was made ("run", "speed", "spall_size").
+        How the split was made ("run", "speed", "cell", "spall_size").
     held_out : tuple
-        What the test set holds out (speed cells in rpm, spall-level
-        indices), empty for a random split.
+        What the test set holds out (speed cells in rpm, (rpm, N m) cells,
+        spall-level indices), empty for a random split.
+    test_groups : mapping of str to ndarray of int
+        The test runs by kind of generalisation (ml_protocol.md), each
+        sorted: ``"interpolation"`` (held-out values inside the range the
+        training runs span), ``"extrapolation"`` (outside it) and, for
+        ``by="spall_size"``, ``"healthy"``; empty for a random split. Report
+        a metric per group.
     """
 
     train: NDArray[np.int64]
@@ -291,6 +324,7 @@ class Split:
     test: NDArray[np.int64]
     by: str
     held_out: tuple[Any, ...] = ()
+    test_groups: Mapping[str, NDArray[np.int64]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         sets = [
@@ -300,6 +334,9 @@ class Split:
         ]
         if sets[0] & sets[1] or sets[0] & sets[2] or sets[1] & sets[2]:
             raise ValueError("train, validation and test must not share runs")
+        grouped = [set(np.asarray(g).tolist()) for g in self.test_groups.values()]
+        if grouped and set().union(*grouped) != sets[2]:
+            raise ValueError("the test groups must cover exactly the test runs")
 
 
 class Dataset:
@@ -437,15 +474,17 @@ class Dataset:
         test: float = 0.2,
         validation: float = 0.2,
         held_out: Sequence[Any] | None = None,
+        test_cells: Sequence[tuple[float, float]] | None = None,
         seed: int = 0,
     ) -> Split:
         """Run-level train / validation / test split (ml_protocol.md).
 
         Parameters
         ----------
-        by : {"run", "speed", "spall_size"}
+        by : {"run", "speed", "cell", "spall_size"}
             ``run``: random by run. ``speed``: the test set is every run on
-            the held-out speed cells. ``spall_size``: the test set is every
+            the held-out speed cells. ``cell``: every run on the held-out
+            speed x load cells. ``spall_size``: the test set is every
             spalled run on the held-out spall levels, plus a random
             ``test`` fraction of the healthy runs.
         test : float, default 0.2
@@ -458,6 +497,11 @@ class Dataset:
             (``by="spall_size"``). Default: the largest (extrapolation) and,
             with three or more, the middle one (interpolation); spall levels
             are ordered by removed volume.
+        test_cells : sequence of (rpm, N m), optional
+            The speed x load cells to hold out (``by="cell"``; same as
+            ``held_out``). Default: the cell of the highest speed and load
+            (extrapolation) and, with three or more speeds and loads, the
+            middle one (interpolation).
         seed : int, default 0
             Seed of the random assignments.
 
@@ -471,6 +515,12 @@ class Dataset:
         progression share a gear pair and stay in the same split. With
         ``by="spall_size"`` progression records are left out (their sizes
         lie between levels).
+
+        ``Split.test_groups`` labels each held-out run: *interpolation* when
+        its held-out value lies strictly inside the range of the values
+        left for training (a speed between training speeds, a spall volume
+        between training volumes, a (speed, load) cell inside the convex
+        hull of the training cells), *extrapolation* otherwise.
         """
         for name, v in (("test", test), ("validation", validation)):
             if not 0 <= v < 1:
@@ -498,6 +548,67 @@ class Dataset:
             held = tuple(cells[k] for k in chosen)
             mask = lab["speed_cell"].isin(chosen).to_numpy()
             test_ids, rest = lab.index[mask].to_numpy(), lab[~mask]
+            train_v = [cells[k] for k in range(len(cells)) if k not in chosen]
+            groups = _grouped(
+                lab[mask],
+                "speed_cell",
+                {k: _inside_1d(cells[k], train_v) for k in chosen},
+            )
+        elif by == "cell":
+            speeds = self.manifest["plan"].get("cells", {}).get("speed_rpm", [])
+            loads = self.manifest["plan"].get("cells", {}).get("load_torque_nm", [])
+            if not speeds or not loads:
+                raise ValueError(
+                    "the dataset has no speed x load grid: lay [cells] speed_rpm "
+                    "and load_torque_nm in the plan to hold out whole cells"
+                )
+            grid = [(sp, ld) for sp in speeds for ld in loads]
+            if test_cells is not None and held_out is not None:
+                raise ValueError("give test_cells or held_out, not both")
+            given = test_cells if test_cells is not None else held_out
+            if given is None:
+                top = grid.index((max(speeds), max(loads)))
+                chosen = [top]
+                if len(speeds) >= 3 and len(loads) >= 3:
+                    mid = (
+                        sorted(speeds)[len(speeds) // 2],
+                        sorted(loads)[len(loads) // 2],
+                    )
+                    chosen.append(grid.index(mid))
+                chosen = sorted(set(chosen))
+            else:
+                chosen = []
+                for c in given:
+                    ok = isinstance(c, Sequence) and len(c) == 2
+                    k = [
+                        i
+                        for i, (sp, ld) in enumerate(grid)
+                        if ok and math.isclose(sp, c[0]) and math.isclose(ld, c[1])
+                    ]
+                    if not k:
+                        raise ValueError(
+                            f"{c!r} is not a (speed rpm, load N m) cell of the "
+                            f"dataset (speeds {speeds}, loads {loads})"
+                        )
+                    chosen.extend(k)
+                chosen = sorted(set(chosen))
+                if len(chosen) == len(grid):
+                    raise ValueError(
+                        "holding out every cell leaves nothing to train on"
+                    )
+            held = tuple(grid[k] for k in chosen)
+            n_load = len(loads)
+            cell = (lab["speed_cell"] * n_load + lab["load_cell"]).where(
+                (lab["speed_cell"] >= 0) & (lab["load_cell"] >= 0), -1
+            )
+            mask = cell.isin(chosen).to_numpy()
+            test_ids, rest = lab.index[mask].to_numpy(), lab[~mask]
+            train_c = [grid[k] for k in range(len(grid)) if k not in chosen]
+            groups = _grouped(
+                lab[mask].assign(_cell=cell[mask]),
+                "_cell",
+                {k: _inside_hull(grid[k], train_c) for k in chosen},
+            )
         elif by == "spall_size":
             levels = self.manifest["plan"].get("spall_levels", [])
             if not levels:
@@ -519,8 +630,19 @@ class Dataset:
                 [lab.index[spalled & on_held].to_numpy(), healthy_test]
             )
             rest = pd.concat([lab[spalled & ~on_held], healthy_rest])
+            train_v = [vol[k] for k in range(len(levels)) if k not in chosen]
+            groups = _grouped(
+                lab[spalled & on_held],
+                "spall_level",
+                {k: _inside_1d(vol[k], train_v) for k in chosen},
+            )
+            groups["healthy"] = np.sort(np.asarray(healthy_test, dtype=np.int64))
         else:
-            raise ValueError(f"by must be 'run', 'speed' or 'spall_size', got {by!r}")
+            raise ValueError(
+                f"by must be 'run', 'speed', 'cell' or 'spall_size', got {by!r}"
+            )
+        if by == "run":
+            groups = {}
         val_ids, train = _random_part(rest, validation, rng)
         return Split(
             train=np.sort(train.index.to_numpy(np.int64)),
@@ -528,7 +650,59 @@ class Dataset:
             test=np.sort(np.asarray(test_ids, dtype=np.int64)),
             by=by,
             held_out=held,
+            test_groups=groups,
         )
+
+
+def _inside_1d(value: float, train: Sequence[float]) -> bool:
+    """Whether ``value`` lies strictly inside the range of ``train``."""
+    return bool(train) and min(train) < value < max(train)
+
+
+def _inside_hull(
+    cell: tuple[float, float], train: Sequence[tuple[float, float]]
+) -> bool:
+    """Whether a (speed, load) cell lies in the convex hull of the training cells.
+
+    Each axis is scaled to [0, 1] over the grid first; a cell on the hull's
+    boundary counts as inside, unless it is an extreme of an axis (outside
+    the training range there).
+    """
+    pts = np.asarray(train, dtype=np.float64)
+    if pts.size == 0:
+        return False
+    c = np.asarray(cell, dtype=np.float64)
+    if not all(pts[:, i].min() <= c[i] <= pts[:, i].max() for i in range(2)):
+        return False
+    lo, span = pts.min(axis=0), np.ptp(pts, axis=0)
+    span[span == 0] = 1.0
+    q = (pts - lo) / span
+    x = (c - lo) / span
+    from scipy.optimize import linprog
+
+    # x is a convex combination of the training cells: feasible LP
+    n = len(q)
+    res = linprog(
+        np.zeros(n),
+        A_eq=np.vstack([q.T, np.ones(n)]),
+        b_eq=np.append(x, 1.0),
+        bounds=[(0, None)] * n,
+        method="highs",
+    )
+    return bool(res.status == 0)
+
+
+def _grouped(
+    lab: pd.DataFrame, column: str, inside: Mapping[int, bool]
+) -> dict[str, NDArray[np.int64]]:
+    """Held-out runs by interpolation / extrapolation of their held value."""
+    keys = lab[column].to_numpy()
+    ids = lab.index.to_numpy(np.int64)
+    interp = np.isin(keys, [k for k, v in inside.items() if v])
+    return {
+        "interpolation": np.sort(ids[interp]),
+        "extrapolation": np.sort(ids[~interp]),
+    }
 
 
 def _level_volume(level: dict[str, float]) -> float:
@@ -606,7 +780,7 @@ def open_dataset(url: str | os.PathLike[str]) -> Dataset:
     Dataset
         ``.labels`` (DataFrame), ``.signals`` (lazy Zarr array),
         ``.load(run_ids)``, ``.batches(...)``, ``.to_dask()`` and
-        ``.split(by="run" | "speed" | "spall_size")``.
+        ``.split(by="run" | "speed" | "cell" | "spall_size")``.
 
     Raises
     ------

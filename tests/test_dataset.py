@@ -200,7 +200,6 @@ _KILLABLE = textwrap.dedent("""
 def test_sigkill_mid_run_then_resume_gives_the_uninterrupted_dataset(
     reference, tmp_path
 ):
-    assert _KILLABLE.count("n_runs=10, block_size=3") == 1  # same plan as small_plan()
     _, signals, labels = reference
     out = tmp_path / "killed"
     proc = subprocess.Popen(
@@ -221,6 +220,7 @@ def test_sigkill_mid_run_then_resume_gives_the_uninterrupted_dataset(
     assert proc.returncode == -signal.SIGKILL
     ds = open_dataset(out)
     assert ds.status == "partial"
+    assert Plan.from_dict(ds.manifest["plan"]) == small_plan()  # the same plan
     done = (ds.labels["status"] == "ok").sum()
     assert 0 < done < 10
     assert (ds.labels["status"] == "pending").sum() == 10 - done
@@ -427,3 +427,186 @@ def test_split_needs_cells_or_levels(reference):
         ds.split("spall_size")
     with pytest.raises(ValueError, match="by must be"):
         ds.split("load")
+
+
+def test_split_groups_held_out_speeds_by_interpolation_and_extrapolation(cells):
+    split = cells.split("speed", validation=0.2, seed=0)
+    lab = cells.labels
+    groups = split.test_groups
+    assert set(lab.loc[groups["interpolation"], "speed_rpm"]) == {900.0}
+    assert set(lab.loc[groups["extrapolation"], "speed_rpm"]) == {2400.0}
+    assert_array_equal(np.sort(np.concatenate(list(groups.values()))), split.test)
+
+
+def test_split_by_cell_holds_out_whole_speed_load_cells(cells):
+    lab = cells.labels
+    split = cells.split("cell", test_cells=[(2400.0, 300.0), (900.0, 100.0)])
+    _check_disjoint_and_ok(cells, split)
+    assert split.by == "cell" and split.held_out == ((900.0, 100.0), (2400.0, 300.0))
+    test = set(
+        zip(
+            lab.loc[split.test, "speed_rpm"],
+            lab.loc[split.test, "load_torque"],
+            strict=True,
+        )
+    )
+    assert test == {(2400.0, 300.0), (900.0, 100.0)}
+    rest = lab.loc[np.concatenate([split.train, split.validation])]
+    assert not test & set(zip(rest["speed_rpm"], rest["load_torque"], strict=True))
+    # (900, 100) lies between training cells; (2400, 300) is the grid's corner
+    inter = lab.loc[split.test_groups["interpolation"]]
+    extra = lab.loc[split.test_groups["extrapolation"]]
+    assert set(zip(inter["speed_rpm"], inter["load_torque"], strict=True)) == {
+        (900.0, 100.0)
+    }
+    assert set(zip(extra["speed_rpm"], extra["load_torque"], strict=True)) == {
+        (2400.0, 300.0)
+    }
+    assert cells.split("cell").held_out == ((2400.0, 300.0),)  # default: the corner
+    with pytest.raises(ValueError, match=r"is not a \(speed rpm, load N m\) cell"):
+        cells.split("cell", test_cells=[(1000.0, 100.0)])
+
+
+def test_split_by_spall_size_groups_its_test_runs(cells):
+    split = cells.split("spall_size", test=0.25, seed=0)
+    lab = cells.labels
+    g = split.test_groups
+    # levels 1 and 2 held out: only level 0 is left to train on, so both lie
+    # outside the training range
+    assert len(g["interpolation"]) == 0
+    assert set(lab.loc[g["extrapolation"], "spall_level"]) == {1, 2}
+    assert not lab.loc[g["healthy"], "spalled"].any()
+    assert_array_equal(np.sort(np.concatenate(list(g.values()))), split.test)
+    middle = cells.split("spall_size", held_out=[1], seed=0).test_groups
+    assert set(lab.loc[middle["interpolation"], "spall_level"]) == {1}
+    assert len(middle["extrapolation"]) == 0
+
+
+# --------------------------------------------------------------------------- #
+# review fixes: nothing is removed before every argument is checked, etc.
+# --------------------------------------------------------------------------- #
+def _snapshot(path):
+    return {
+        p.relative_to(path): p.read_bytes()
+        for p in sorted(path.rglob("*"))
+        if p.is_file()
+    }
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"seed": -1}, "seed must be"),
+        ({"workers": 0}, "workers must be"),
+        ({"n": -1}, "n must be"),
+        ({"n": 0}, "no runs"),
+        ("draw", "cannot be simulated"),  # the plan's draws are refused
+    ],
+)
+def test_overwrite_with_a_bad_argument_keeps_the_dataset(
+    reference, tmp_path, monkeypatch, bad, match
+):
+    import shutil
+
+    import synth.plan as plan_module
+
+    out = tmp_path / "keep"
+    shutil.copytree(reference[0], out)
+    before = _snapshot(out)
+    kw = {"plan": small_plan(), "seed": 7, "workers": 1}
+    if bad == "draw":
+        monkeypatch.setattr(plan_module, "_spall_refusal", lambda *a: "refused")
+    else:
+        kw |= bad
+    with pytest.raises(ValueError, match=match):
+        generate_dataset(out, overwrite=True, simulator=TOY, **kw)
+    assert _snapshot(out) == before
+
+
+def test_overwrite_deletes_only_the_datasets_own_entries(reference, tmp_path):
+    out = tmp_path / "mine"
+    generate_dataset(out, small_plan(n_runs=4), seed=1, workers=1, simulator=TOY)
+    (out / "notes.txt").write_text("keep me")
+    (out / "blocks" / "README").write_text("inside blocks/")  # the dataset's own dir
+    generate_dataset(
+        out, small_plan(), seed=7, workers=1, overwrite=True, simulator=TOY
+    )
+    assert (out / "notes.txt").read_text() == "keep me"
+    assert not (out / "blocks" / "README").exists()
+    assert_array_equal(read_all(out)[0], reference[1])
+
+
+def test_resume_on_a_missing_path_is_an_error(tmp_path):
+    with pytest.raises(ValueError, match="nothing to resume at"):
+        generate_dataset(tmp_path / "absent", resume=True, simulator=TOY)
+    assert not (tmp_path / "absent").exists()
+
+
+def test_resume_of_a_complete_dataset_touches_nothing(reference, tmp_path):
+    import shutil
+
+    out = tmp_path / "done"
+    shutil.copytree(reference[0], out)
+    before = _snapshot(out)
+    report = generate_dataset(out, resume=True, workers=1, simulator=TOY)
+    assert report.status == "complete" and report.blocks_written == 0
+    assert report.n_ok == 10
+    assert _snapshot(out) == before
+
+
+def test_resume_refuses_a_dataset_of_other_simulator_code(
+    reference, tmp_path, monkeypatch
+):
+    import shutil
+
+    import synth.dataset as dataset_module
+
+    out = tmp_path / "old"
+    shutil.copytree(reference[0], out)
+    (out / "blocks" / "000002.json").unlink()  # a partial dataset
+    code = json.loads((out / "manifest.json").read_text())["code"]
+    assert code == dataset_module.code_fingerprint(TOY)
+    assert len(code["sources_sha256"]) == 64 and code["gearspall_version"]
+    before = _snapshot(out)
+    changed = dict(code, sources_sha256="0" * 64)
+    monkeypatch.setattr(dataset_module, "code_fingerprint", lambda sim=None: changed)
+    with pytest.raises(ValueError, match="other simulator code") as exc:
+        generate_dataset(out, resume=True, workers=1, simulator=TOY)
+    assert "\n" not in str(exc.value) and "--overwrite" in str(exc.value)
+    assert _snapshot(out) == before
+
+
+class _Refusing:
+    """A simulator whose sensor model refuses run 2 (resonance above 0.45 fs_in)."""
+
+    def channels(self, unit):
+        return TOY.channels(unit)
+
+    def __call__(self, spec, *, rng):
+        from dataclasses import replace
+
+        if spec.run_id == 2:
+            spec = replace(spec, resonance_frequency=1e6)
+        return TOY(spec, rng=rng)
+
+
+def test_a_value_error_in_a_run_is_a_recorded_failure(reference, tmp_path):
+    report = generate_dataset(
+        tmp_path / "refused", small_plan(), seed=7, workers=1, simulator=_Refusing()
+    )
+    assert report.status == "complete" and report.n_failed == 1
+    ((run_id, reason),) = report.failures
+    assert run_id == 2 and "resonance_frequency" in reason and "\n" not in reason
+    s2, _ = read_all(tmp_path / "refused")
+    assert np.isnan(s2[2]).all()
+    assert_array_equal(s2[3:], reference[1][3:])
+
+
+def test_labels_and_manifest_record_orientation_and_filters(reference):
+    out, _, labels = reference
+    orient = labels["channel_orientations"].iloc[0].split(" | ")
+    assert len(orient) == 5 and orient[1].startswith("pinion bearing housing, y")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert orient == [c["orientation"] for c in manifest["channels"]]
+    assert "zero-phase" in manifest["sensor"]["filters"]["anti_alias"]
+    assert "causal" in manifest["sensor"]["filters"]["transfer_path"]

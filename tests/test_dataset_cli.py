@@ -126,3 +126,25 @@ def test_default_plan_end_to_end_then_info(tmp_path, capsys):
 def test_dataset_info_on_a_missing_dataset_is_one_line(tmp_path, capsys):
     status, _, err = _run(capsys, "dataset-info", str(tmp_path / "none"))
     assert status == 2 and "not a gearspall dataset" in err
+
+
+def test_overwrite_with_a_bad_seed_keeps_the_dataset(tmp_path, capsys):
+    out = tmp_path / "ds"
+    args = ["dataset", "--out", str(out), "--n", "2", "--workers", "1"]
+    status, _, err = _run(capsys, *args, "--plan", str(_tiny_plan(tmp_path)))
+    assert status == 0, err
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    status, _, err = _run(capsys, *args, "--overwrite", "--seed", "-1")
+    assert status == 2 and "seed must be an integer >= 0" in err
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    status, _, err = _run(capsys, "dataset", "--out", str(tmp_path / "no"), "--resume")
+    assert status == 2 and "nothing to resume at" in err
+    assert not (tmp_path / "no").exists()
+
+
+def _tiny_plan(tmp_path):
+    path = tmp_path / "tiny.toml"
+    path.write_text(
+        "duration_s = 0.02\nfs_hz = 5000\nblock_size = 1\nhealthy_fraction = 1.0\n"
+    )
+    return path

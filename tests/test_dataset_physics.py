@@ -1,13 +1,22 @@
 """The dataset generator with the real physics (synth.dynamics.simulate + sensor)."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
-from numpy.testing import assert_array_equal
+from numpy.testing import assert_allclose, assert_array_equal
 
-from synth.dataset import PhysicsSimulator, generate_dataset, resimulate
-from synth.plan import Choice, Fixed, Plan, Uniform, draw_runs
+from synth.dataset import (
+    PhysicsSimulator,
+    RunFailed,
+    generate_dataset,
+    physics_response,
+    resimulate,
+    simulate_physics,
+)
+from synth.plan import Choice, Fixed, Plan, RunSpec, Uniform, draw_runs
+from synth.sensor import sample
 from synth.store import open_dataset
 
 
@@ -63,10 +72,39 @@ def test_stored_physics_signals_show_mesh_line_and_tach(physics_ds):
             f = np.fft.rfftfreq(ay.size, 1 / fs)
             k = np.argmin(abs(f - row["mesh_frequency_hz"]))
             assert spec[k - 2 : k + 3].max() > 10 * np.median(spec)
-        tach = x[4]
-        rises = np.count_nonzero((tach[:-1] < 2.5) & (tach[1:] >= 2.5))
-        revolutions = row["shaft_frequency_hz"] * row["duration"]
-        assert abs(rises - revolutions) <= 1 + row["speed_variation"] * revolutions
+
+
+def test_tach_edges_sit_where_the_simulated_pinion_angle_is_zero(physics_ds):
+    # the stored tach against the pinion angle of the simulation itself
+    for run_id, row in physics_ds.labels.iterrows():
+        spec = RunSpec.from_row(row)
+        response, sensor = physics_response(spec)
+        skip = round(sensor.settle_samples * response.fs / spec.fs)
+        theta = sample(
+            response.theta_p[np.newaxis],
+            response.fs,
+            spec.fs,
+            spec.n_samples,
+            start=skip,
+        )[0]
+        turns = theta / (2 * np.pi)
+        k = np.flatnonzero(np.floor(turns[1:]) > np.floor(turns[:-1]))
+        whole = np.floor(turns[k + 1])
+        expected = k + (whole - turns[k]) / (turns[k + 1] - turns[k])
+        tach = physics_ds.signal(run_id)[4]
+        j = np.flatnonzero((tach[:-1] < 2.5) & (tach[1:] >= 2.5))
+        edges = j + (2.5 - tach[j]) / (tach[j + 1] - tach[j])
+        assert edges.size == expected.size >= 2
+        assert_allclose(edges, expected, atol=0.01)  # output samples
+
+
+def test_a_spall_the_physics_refuses_is_a_failed_run_not_a_crash():
+    spec = draw_runs(
+        physics_plan(n_runs=1, duration=0.05, healthy_fraction=0.0), seed=0
+    )[0]
+    bad = dataclasses.replace(spec, spall_length=19.9e-3)  # opens the whole face
+    with pytest.raises(RunFailed, match=r"physics refused the run: .*face width"):
+        simulate_physics(bad, rng=np.random.default_rng(0))
 
 
 def test_a_diverging_integration_is_recorded_as_a_failed_run(tmp_path):

@@ -1,6 +1,7 @@
 """Sampling plans: TOML and Python forms, validation before any work, designs, seeds."""
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -421,3 +422,114 @@ def test_plans_pickle_for_worker_processes():
 
     plan = Plan.default()
     assert pickle.loads(pickle.dumps(plan)) == plan
+
+
+# --------------------------------------------------------------------------- #
+# review fixes
+# --------------------------------------------------------------------------- #
+def _python_plan():
+    return Plan(
+        n_runs=5,
+        parameters={
+            "spall_width": Uniform(low=1.1e-3 / 3 * 4, high=3.7e-3),
+            "spall_depth_ratio": Uniform(low=0.2 / 3, high=0.9),
+            "spall_angle": Uniform(low=0.21, high=0.4),
+            "spall_x_start": Choice(values=(0.06543210987, 0.0671)),
+            "eccentricity_pinion": Fixed(value=7.3e-6 / 7),
+            "pitch_error": LogUniform(low=1e-6 / 3, high=8e-6),
+            "speed_rpm": Uniform(low=600.0 / 7, high=3000.0),
+        },
+        severity_bins=(1e-9 / 3, 7e-9 / 3),
+        progressions=Progressions(
+            count=1,
+            steps=2,
+            start=SpallSize(width=1e-3 / 3, length=2e-3 / 7, depth=1e-4 / 3),
+            end=SpallSize(width=2e-3, length=4e-3, depth=5e-4),
+        ),
+    )
+
+
+def test_a_python_built_plan_round_trips_exactly_through_its_dict_and_json():
+    p = _python_plan()
+    assert Plan.from_dict(p.to_dict()) == p
+    assert Plan.from_dict(json.loads(json.dumps(p.to_dict()))) == p
+    assert Plan.from_dict(Plan.default().to_dict()) == Plan.default()
+    # files stay tidy: a value that reads back exactly is written as it was given
+    d = Plan.default().to_dict()
+    assert d["spall"]["x_start_mm"] == {"uniform": [65.0, 69.0]}
+
+
+def test_a_value_no_file_number_reproduces_is_written_exactly_in_si():
+    from synth.plan import _to_file
+
+    skipped = next(  # y * 1e-3 skips some floats; find one
+        v
+        for v in np.random.default_rng(0).uniform(0.065, 0.069, 2000).tolist()
+        if isinstance(_to_file(v, 1e-3), dict)
+    )
+    p = Plan(parameters={"spall_x_start": Fixed(value=skipped)})
+    d = p.to_dict()
+    assert d["spall"]["x_start_mm"] == {"si": skipped}
+    assert Plan.from_dict(d) == p
+
+
+@pytest.mark.parametrize(
+    "parameters, match",
+    [
+        ({"spall_length": Uniform(low=2e-3, high=19.9e-3)}, "opens the whole face"),
+        (
+            {
+                "spall_width": Fixed(value=10e-3),
+                "spall_length": Fixed(value=5e-3),
+                "spall_depth": Fixed(value=5e-3),
+                "spall_angle": Fixed(value=math.radians(45.0)),
+                "spall_x_start": Fixed(value=active_flank(GearPair.paper())[0]),
+            },
+            "root fillet",
+        ),
+    ],
+)
+def test_a_plan_whose_extreme_spall_the_physics_refuses_is_refused(parameters, match):
+    with pytest.raises(ValueError, match=match) as exc:
+        Plan(healthy_fraction=0.0, parameters=parameters)
+    assert "\n" not in str(exc.value) and str(exc.value).startswith("plan: ")
+
+
+def test_a_drawn_spall_the_physics_refuses_is_redrawn_from_the_runs_seed(monkeypatch):
+    import synth.plan as plan_module
+
+    plan = Plan(
+        n_runs=40,
+        design="random",
+        healthy_fraction=0.25,
+        parameters={
+            "spall_width": Uniform(low=1e-3, high=4e-3),
+            "spall_depth_ratio": Uniform(low=0.2, high=1.0),
+        },
+    )
+    free = draw_runs(plan, seed=3)
+    real = plan_module._spall_refusal
+    monkeypatch.setattr(
+        plan_module,
+        "_spall_refusal",
+        lambda pair, spall: "too wide" if spall.width > 3e-3 else real(pair, spall),
+    )
+    runs = draw_runs(plan, seed=3)
+    assert runs == draw_runs(plan, seed=3)  # deterministic
+    assert all(r.spall_width <= 3e-3 for r in runs if r.spalled)
+    redrawn = [a for a, b in zip(free, runs, strict=True) if a != b]
+    assert redrawn and all(a.spall_width > 3e-3 for a in redrawn)
+    for a, b in zip(free, runs, strict=True):  # only the spall is drawn again
+        assert (a.seed, a.speed_rpm, a.spalled) == (b.seed, b.speed_rpm, b.spalled)
+    monkeypatch.setattr(plan_module, "_spall_refusal", lambda *a: "refused")
+    with pytest.raises(
+        ValueError, match=r"spall draws in a row .* cannot be simulated"
+    ):
+        draw_runs(plan, seed=3)
+
+
+def test_a_resonance_the_sensor_cannot_filter_is_refused_by_the_plan():
+    with pytest.raises(ValueError, match=r"sensor.resonance_hz up to 1e\+06") as exc:
+        Plan(parameters={"resonance_frequency": Uniform(low=2500.0, high=1e6)})
+    assert "\n" not in str(exc.value)
+    Plan(fs=10_000.0, parameters={"resonance_frequency": Uniform(low=2e3, high=9e3)})

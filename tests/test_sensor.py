@@ -7,12 +7,16 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy import signal
 
+from synth import plan as plan_module
 from synth.sensor import (
     CHANNELS,
     STANDARD_GRAVITY,
+    UNITS,
     SensorModel,
     add_noise,
+    anti_alias,
     anti_alias_sos,
+    channels_for,
     measure,
     sample,
     tach_signal,
@@ -61,6 +65,61 @@ def test_anti_alias_filter_passes_the_band_and_stops_what_would_fold():
         assert np.all(db[3:] <= -80 + 1e-6)  # nothing folds back
 
 
+def test_applied_anti_alias_response_is_flat_and_stops_what_would_fold():
+    # what anti_alias applies (forward and backward): |H|^2, zero phase
+    for fs_in in (40_000.0, 120_000.0):
+        fs = 10_000.0
+        sos = anti_alias_sos(fs_in, fs)
+        band = np.linspace(0.0, 0.4 * fs, 401)
+        stop = np.linspace(0.5 * fs, 0.5 * fs_in, 2001)
+        _, hb = signal.sosfreqz(sos, worN=band, fs=fs_in)
+        _, hs = signal.sosfreqz(sos, worN=stop, fs=fs_in)
+        assert np.all(np.abs(20 * np.log10(np.abs(hb) ** 2)) <= 0.1 + 1e-6)
+        assert np.all(20 * np.log10(np.abs(hs) ** 2) <= -80.0)
+
+
+@pytest.mark.parametrize("offset", [0, 3, 5])
+def test_anti_alias_adds_no_delay_between_accelerometer_and_tach(offset):
+    # an impulse at pinion angle 0 (3000 rpm) through the anti-alias filter alone
+    # peaks where the tach's rising edge is, within one output sample
+    fs_in, fs, k = 80_000.0, 10_000.0, 8
+    n_in = 4_000 * k
+    i0 = 2_000 * k + offset  # input sample where the pinion angle is 0 (mod 2 pi)
+    theta = 2 * np.pi * 50.0 * (np.arange(n_in) - i0) / fs_in
+    x = np.zeros(n_in)
+    x[i0] = 1.0
+    y = sample(anti_alias(x[np.newaxis], fs_in, fs), fs_in, fs, n_in // k)[0]
+    tach = tach_signal(sample(theta[np.newaxis], fs_in, fs, n_in // k)[0])
+    j = np.flatnonzero((tach[:-1] < 2.5) & (tach[1:] >= 2.5))
+    edges = j + (2.5 - tach[j]) / (tach[j + 1] - tach[j])
+    edge = edges[np.argmin(abs(edges - i0 / k))]
+    assert abs(np.argmax(y) - edge) <= 1.0
+    assert abs(edge - i0 / k) < 0.5  # the tach edge is at angle 0
+
+
+def test_accelerometer_units_are_defined_once():
+    assert plan_module.SENSOR_UNITS is UNITS
+    assert [c.unit for c in channels_for("g")] == ["g"] * 4 + ["V"]
+    for bad in (
+        lambda: channels_for("mm/s"),
+        lambda: SensorModel(fs=1e4, unit="mm/s"),
+        lambda: measure(
+            np.zeros((4, 80)),
+            np.zeros(80),
+            fs_in=8e4,
+            fs=1e4,
+            n_samples=10,
+            resonance_frequency=3e3,
+            resonance_damping=0.05,
+            snr_db=math.inf,
+            rng=np.random.default_rng(0),
+            unit="mm/s",
+        ),
+    ):
+        with pytest.raises(ValueError, match=r"unit must be one of 'm/s\^2', 'g'"):
+            bad()
+
+
 def test_sample_takes_every_kth_sample_or_interpolates():
     x = np.arange(100.0)[np.newaxis]
     assert_array_equal(sample(x, 40.0, 10.0, 5, start=3), [[3, 7, 11, 15, 19]])
@@ -101,7 +160,7 @@ def test_tach_rises_through_half_amplitude_at_pinion_angle_zero():
 def test_measure_shapes_units_and_order(rng):
     fs_in, fs, n = 80_000.0, 10_000.0, 2_000
     skip = 1_600
-    t = np.arange(skip + n * 8) / fs_in
+    t = np.arange(skip + n * 8 + skip) / fs_in  # settled margins at both ends
     amp = np.array([1.0, 2.0, 3.0, 4.0])[:, np.newaxis]
     acc = amp * np.sin(2 * np.pi * 100.0 * t)  # far below the resonance: gain ~1
     theta = 2 * np.pi * 10.0 * t
@@ -159,7 +218,7 @@ def test_sensor_model_drops_its_settling_prefix(rng):
     assert sm.settle_samples == 200
     assert SensorModel(fs=10_000.0, settle_time=0.02001).settle_samples == 201
     fs_in = 40_000.0
-    t = np.arange((200 + 500) * 4) / fs_in
+    t = np.arange((200 + 500 + 200) * 4) / fs_in
     acc = np.sin(2 * np.pi * 300 * t) * np.ones((4, 1))
     out = sm.measure(
         acc, 2 * np.pi * t, fs_in=fs_in, n_samples=500, rng=np.random.default_rng(1)
