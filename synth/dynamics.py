@@ -20,7 +20,9 @@ Modelling choices (each a documented, overridable parameter):
   paper's fixed torques.
 * Stiffness, friction arms and static TE are looked up by the total pinion angle
   :math:`\Theta_p+u_p` (gear-locked errors by the gear angle); the fractal backlash
-  by the prescribed mesh angle :math:`z_p\Theta_p(t)`, tabulated at the RK4 half steps.
+  by the contact positions on the flanks at the prescribed pinion angle
+  (``Backlash.drive="contact"``; ``"mesh_angle"``: by :math:`z_p\Theta_p(t)`),
+  tabulated at the RK4 half steps.
 * **Friction signs.** With the axes above and η of Eq. 30 the friction force on the
   pinion is :math:`+F_f(-\sin\varphi, \cos\varphi)` (as in Eq. 33) and its moments
   are :math:`-\eta\mu W KN_1` on the pinion and :math:`+\eta\mu W KN_2` on the gear;
@@ -38,6 +40,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import os
@@ -57,6 +60,8 @@ from synth.excitation import (
     Friction,
     ManufacturingErrors,
     TransmissionError,
+    contact_backlash,
+    flank_profile_table,
     fractal_backlash,
     fractal_backlash_taylor,
     fractal_backlash_uniform,
@@ -315,6 +320,11 @@ class Integration:
         Resolution of the stiffness table when ``simulate`` builds it.
     max_displacement : float, default 1e-2
         |x|, |y| beyond this [m] counts as divergence.
+    balance_drive : bool, default True
+        Measure the drive's mean torque in a pre-pass over the settling span (whole
+        mesh periods) and use it as the feed-forward, so the held rotation starts
+        balanced (no slow controller transient); False: the model-based
+        feed-forward only (mean friction loss at the self-consistent mean force).
     """
 
     step: float | None = None
@@ -323,6 +333,7 @@ class Integration:
     settle_time: float = 0.1
     samples_per_mesh: int = 100
     max_displacement: float = 1e-2
+    balance_drive: bool = True
 
     def __post_init__(self) -> None:
         if self.step is not None:
@@ -663,6 +674,16 @@ class DynamicModel:
         if self.btab.shape[0] == 1:
             return float(self.btab[0])
         th = self.prescribed(t)[0]
+        if self.backlash.drive == "contact":
+            return float(
+                contact_backlash(
+                    np.array([th]),
+                    self.backlash,
+                    self.info["contact_share"],
+                    self.pair.z_pinion,
+                    n_terms=self.wm_terms,
+                )[0]
+            )
         return float(
             fractal_backlash(
                 self.pair.z_pinion * th, self.backlash, n_terms=self.wm_terms
@@ -940,7 +961,12 @@ def build_model(
     kpx, kpy, kgx, kgy = support.axes()
     zs = support.damping_ratio
     c_m = 2 * pair.mesh_damping_ratio * math.sqrt(k_mean * m_e)
-    loss = f0 * float(np.mean(fmp - fmg * r_bp / r_bg))
+    # self-consistent mean mesh force: the gear's mean moment balance
+    # F (r_bg + <fmg>) = T_b (friction moments ∝ |F_d|), then the pinion's drive
+    # torque that balances F (r_bp + <fmp>) is T_in + loss (feed-forward)
+    t_b = t_in * r_bg / r_bp
+    f_mean = t_b / (r_bg + float(np.mean(fmg)))
+    loss = f_mean * (r_bp + float(np.mean(fmp))) - t_in
 
     # ---- step from the linearised system and the mesh period
     m6, _, k6 = linearised_matrices(
@@ -988,7 +1014,7 @@ def build_model(
     par[_k.P_CGY] = 2 * zs * math.sqrt(kgy * mg)
     par[_k.P_CM] = c_m
     par[_k.P_TIN] = t_in + loss
-    par[_k.P_TB] = t_in * r_bg / r_bp
+    par[_k.P_TB] = t_b
     par[_k.P_KC], par[_k.P_CC] = kc, cc
     par[_k.P_RATIO] = ratio
     par[_k.P_IGFF] = j_rigid
@@ -1037,7 +1063,17 @@ def build_model(
         backlash=backlash,
         input_torque=t_in,
     )
-    if backlash.enabled and any(backlash.roughness):
+    contact_share = share
+    if backlash.enabled and any(backlash.roughness) and backlash.drive == "contact":
+        # the flank profile of every tooth at each pair's contact position, weighted
+        # by the load shares (a function of the prescribed pinion angle)
+        flank = flank_profile_table(backlash, share.shape[0], n_terms=wm_terms)
+        share_w = np.ascontiguousarray(np.hstack([share, share[:, :1]]))
+        th_half = _k.prescribed_uniform(par, t0, 0.5 * h, 2 * n_steps + 1)[0]
+        btab = _k.contact_backlash_nodes(
+            float(backlash.half_gap), th_half, share_w, float(z_p), flank
+        )
+    elif backlash.enabled and any(backlash.roughness):
         if prof == 0.0:  # uniform mesh angle z_p w0 (t0 + j h/2)
             btab = fractal_backlash_uniform(
                 z_p * w0 * t0,
@@ -1058,11 +1094,19 @@ def build_model(
     k0 = float(np.interp(th_start % (2 * np.pi), np.arange(n_p + 1) * dth, ptab[:, 0]))
     if k0 <= 0:
         k0 = float(stiffness.mean)
+    # supports deflected by the mean mesh force and the friction force at t0
+    ff0 = f_mean * float(
+        np.interp(th_start % (2 * np.pi), np.arange(n_p + 1) * dth, ptab[:, 1])
+    )
+    if par[_k.P_PROF]:
+        ff0 *= (float(tmp.prescribed(t0)[1]) / w0) ** par[_k.P_SPEXP]
+    fx0 = f_mean * math.cos(phi) + ff0 * math.sin(phi)
+    fy0 = f_mean * math.sin(phi) - ff0 * math.cos(phi)
     y0 = np.zeros(12)
-    y0[2] = -f0 * math.cos(phi) / kpx
-    y0[3] = f0 * math.cos(phi) / kgx
-    y0[4] = -f0 * math.sin(phi) / kpy
-    y0[5] = f0 * math.sin(phi) / kgy
+    y0[2] = -fx0 / kpx
+    y0[3] = fx0 / kgx
+    y0[4] = -fy0 / kpy
+    y0[5] = fy0 / kgy
     e0 = float(np.interp(th_start % (2 * np.pi), np.arange(n_p + 1) * dth, ptab[:, 4]))
     if n_g > 1:
         e0 += float(
@@ -1070,17 +1114,40 @@ def build_model(
                 (ratio * th_start) % (2 * np.pi), np.arange(n_g + 1) * dthg, gtab[:, 0]
             )
         )
-    target = f0 / k0 + (float(btab[0]) if backlash.enabled else 0.0)
+    target = f_mean / k0 + (float(btab[0]) if backlash.enabled else 0.0)
     trans = (y0[2] - y0[3]) * math.cos(phi) + (y0[4] - y0[5]) * math.sin(phi)
     y0[1] = (trans - e0 - target) / r_bg
+    # quasi-static speeds: δ̇ = 0 (the TE's rate taken up by the rotations) with no
+    # rigid-body momentum, i_p u̇_p + (z_p/z_g) i_g u̇_g = 0
+    w_start = float(tmp.prescribed(t0)[1])
+    de0 = w_start * float(
+        np.interp(th_start % (2 * np.pi), np.arange(n_p + 1) * dth, ptab[:, 5])
+    )
+    if n_g > 1:
+        de0 += (
+            ratio
+            * w_start
+            * float(
+                np.interp(
+                    (ratio * th_start) % (2 * np.pi),
+                    np.arange(n_g + 1) * dthg,
+                    gtab[:, 1],
+                )
+            )
+        )
+    # r_bp u̇_p - r_bg u̇_g = de0,  ip u̇_p + ratio ig u̇_g = 0
+    den = r_bp * ratio * ig + r_bg * ip
+    y0[6] = de0 * ratio * ig / den
+    y0[7] = -de0 * ip / den
     info = {
         "mesh_damping": c_m,
         "drive_stiffness": kc,
         "drive_damping": cc,
         "friction_loss_torque": loss,
         "mean_friction_per_load": float(np.mean(ffr)),
+        "contact_share": contact_share,
     }
-    return DynamicModel(
+    model = DynamicModel(
         **model_kw,
         ptab=ptab,
         gtab=gtab,
@@ -1097,6 +1164,89 @@ def build_model(
         backlash=backlash,
         input_torque=t_in,
         info=info,
+    )
+    if integration.balance_drive and kc > 0:
+        model = _balance_feed_forward(model, n_settle, 1.0 / f_mesh_max, j_rigid)
+    return model
+
+
+BALANCE_GAIN = 10.0
+"""Bandwidth factor of the drive during the balanced settling (see
+:func:`_balance_feed_forward`)."""
+
+
+def _balance_feed_forward(
+    model: DynamicModel, n_settle: int, t_mesh: float, j_rigid: float
+) -> DynamicModel:
+    r"""Settle with a stiff drive, measure the mean torque, continue balanced.
+
+    The settling span (whole mesh periods of it) is integrated with the drive's
+    bandwidth × :data:`BALANCE_GAIN` (its slow mode, τ = 1/(ζ_c ω_c) = 0.11 s at
+    the defaults, then settles in 1/10 of the time). Over the last half of that
+    span the rigid-body momentum :math:`L = I_p\dot u_p + (z_p/z_g) I_g\dot u_g`
+    obeys :math:`\dot L = T_a - J\ddot\Theta_p - T_{need}(t)` exactly (the mesh
+    force cancels), so the mean torque the rotation needs is
+    :math:`\overline{T_a - J\ddot\Theta_p} - \Delta L / T_w`. That becomes the
+    feed-forward (the model-based one, the mean friction loss at the
+    self-consistent mean force, misses the correlation of the mesh-force
+    fluctuation with the friction arms), the state at the end of the span, less
+    the stiff drive's small static offset, is the initial state and the run
+    continues from there with the nominal drive: no controller offset and no
+    slow transient. The integrated steps are the same as without it.
+    """
+    p = model.par
+    per = t_mesh / model.step
+    n_w = round(math.floor(0.5 * n_settle / per) * per)
+    if n_w < 16:
+        return model
+    fast = p.copy()
+    fast[_k.P_KC] *= BALANCE_GAIN**2
+    fast[_k.P_CC] *= BALANCE_GAIN
+    out = _run_kernel(dataclasses.replace(model, n_steps=n_w, par=fast), n_w)
+    y_w = out[-1, :12].copy()
+    # first estimate: the stiff drive's steady torque = its mean (rigid mode settled)
+    need = fast[_k.P_TIN]
+    # then the nominal drive from that state for the same number of steps: its mean
+    # torque by the momentum balance (exact whatever its transient)
+    nom = p.copy()
+    btab_w = model.btab if model.btab.shape[0] == 1 else model.btab[2 * n_w :]
+    seg = _run_kernel(
+        dataclasses.replace(
+            model,
+            par=nom,
+            y0=y_w,
+            t0=model.t0 + n_w * model.step,
+            n_steps=n_w,
+            btab=np.ascontiguousarray(btab_w),
+        ),
+        0,
+    )
+    up, dup, dug = seg[:, 0], seg[:, 6], seg[:, 7]
+    mom = p[_k.P_IP] * dup + p[_k.P_RATIO] * p[_k.P_IG] * dug
+    td = nom[_k.P_TIN] - nom[_k.P_KC] * up - nom[_k.P_CC] * dup
+    td_mean = float((td[:-1].sum() + td[1:].sum()) * 0.5 / n_w)
+    need = td_mean - float(mom[-1] - mom[0]) / (n_w * model.step)
+    n_w_used = n_w
+    # the stiff drive's static offset (FF - need) / k_c': remove it (a rigid
+    # rotation of both gears, δ unchanged)
+    offset = (fast[_k.P_TIN] - need) / fast[_k.P_KC]
+    y = y_w.copy()
+    n_w = n_w_used
+    y[0] -= offset
+    y[1] -= p[_k.P_RATIO] * offset
+    par = p.copy()
+    par[_k.P_TIN] = need
+    info = dict(model.info)
+    info["friction_loss_torque"] = need - model.input_torque
+    btab = model.btab if model.btab.shape[0] == 1 else model.btab[2 * n_w :]
+    return dataclasses.replace(
+        model,
+        par=par,
+        info=info,
+        y0=y,
+        t0=model.t0 + n_w * model.step,
+        n_steps=model.n_steps - n_w,
+        btab=np.ascontiguousarray(btab),
     )
 
 
@@ -1333,10 +1483,35 @@ def _run_kernel(model: DynamicModel, record_from: int) -> NDArray[np.float64]:
     return out
 
 
+DECIMATION_PASSBAND = 0.4
+"""Usable band of a resampled Response: flat (ripple < 1e-3 dB) to this fraction of
+``fs``; the anti-aliasing FIR attenuates ≥ ``DECIMATION_STOPBAND_DB`` from fs/2 up."""
+
+DECIMATION_STOPBAND_DB = 90.0
+"""Kaiser design attenuation of the anti-aliasing FIR [dB] (≥ 80 dB at fs/2)."""
+
+
 @functools.lru_cache(maxsize=16)
 def _decimation_taps(q: int) -> NDArray[np.float64]:
-    """Return the anti-aliasing FIR of ``scipy.signal.resample_poly(x, 1, q)``."""
-    return scipy.signal.firwin(2 * 10 * q + 1, 1.0 / q, window=("kaiser", 5.0))
+    """Return the anti-aliasing FIR for decimation by q (zero phase, odd length).
+
+    Kaiser window design (``scipy.signal.kaiserord``) with the transition band from
+    ``DECIMATION_PASSBAND`` fs to fs/2 (fs the output rate) and
+    ``DECIMATION_STOPBAND_DB`` attenuation, cutoff in the middle: everything at or
+    above fs/2 (which would fold into the band) is ≥ 80 dB down, the band below
+    0.4 fs passes flat. Unit DC gain.
+    """
+    width = 2.0 * (0.5 - DECIMATION_PASSBAND) / q  # of the integrator's Nyquist
+    numtaps, beta = scipy.signal.kaiserord(DECIMATION_STOPBAND_DB, width)
+    numtaps |= 1
+    cutoff = (0.5 + DECIMATION_PASSBAND) / q
+    taps = scipy.signal.firwin(numtaps, cutoff, window=("kaiser", beta))
+    return taps / taps.sum()
+
+
+DECIMATION_MARGIN = 32
+"""Output samples simulated at each end for the FIR's window (its half length is
+28.6 q + 1 integrator steps, < 30 output samples)."""
 
 
 def simulate(
@@ -1382,9 +1557,9 @@ def simulate(
         Mesh-stiffness table over one pinion revolution (default:
         ``synth.stiffness.mesh_stiffness(pair, spall)``, cached per pair).
     resample : bool, default True
-        True: anti-alias (``scipy.signal.resample_poly``, Kaiser FIR, zero phase) and
-        decimate to ``fs``; False: return every integrator step (rate
-        ``fs * decimation``).
+        True: anti-alias (Kaiser-designed FIR, zero phase, ≥ 80 dB from fs/2 up,
+        flat to 0.4 fs: the usable band) and decimate to ``fs``; False: return
+        every integrator step (rate ``fs * decimation``).
     max_frequency : float, optional
         Highest frequency of interest [Hz]; ``fs`` must be at least twice it.
 
@@ -1422,7 +1597,8 @@ def simulate(
         raise ValueError(
             f"duration {duration:g} s at fs {fs:g} Hz gives fewer than 2 samples"
         )
-    margin = 32.0 / fs if resample else 0.0
+    # the FIR's half length is < 30 output samples for every q (kaiserord)
+    margin = DECIMATION_MARGIN / fs if resample else 0.0
     model = build_model(
         pair,
         spall,
@@ -1456,7 +1632,9 @@ def simulate(
         if m * q >= half and (m + n_out - 1) * q + half < out.shape[0]:
             out = _k.fir_decimate(out, taps, q, m, n_out)
         else:
-            dec = scipy.signal.resample_poly(np.ascontiguousarray(out.T), 1, q, axis=1)
+            dec = scipy.signal.resample_poly(
+                np.ascontiguousarray(out.T), 1, q, axis=1, window=taps
+            )
             out = dec[:, m : m + n_out].T
         rate = fs
     elif resample:

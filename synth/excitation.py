@@ -38,7 +38,7 @@ import functools
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numba import njit
@@ -53,6 +53,8 @@ __all__ = [
     "Friction",
     "ManufacturingErrors",
     "TransmissionError",
+    "contact_backlash",
+    "flank_profile_table",
     "fractal_backlash",
     "fractal_backlash_taylor",
     "fractal_backlash_uniform",
@@ -286,13 +288,25 @@ class Backlash:
     enabled : bool, default True
         False removes the gap altogether: the contact is linear on both flanks
         (:math:`f(\delta)=\delta`).
+    drive : {"contact", "mesh_angle"}, default "contact"
+        What drives the W-M series (physics.md §5). ``"contact"``: the roughness is
+        a property of the tooth surfaces; every tooth carries the same flank profile
+        :math:`R(s)=\sum_k a_k\sin(\lambda^k\,2\pi s/p_b)` over its roll distance
+        s from the start of contact (p_b the base pitch), and the gap reduction in
+        force is the load-share (stiffness) weighted mean of the profiles of the
+        pairs in contact, :math:`\sum_j (k_j/k) R(s_j)` (as the pitch errors are
+        combined). The ripple is then a function of the pinion angle, periodic with
+        the mesh for a healthy pair: lines only at integer mesh orders.
+        ``"mesh_angle"``: the previous behaviour, the argument is the prescribed mesh
+        angle :math:`z_p\Theta_p(t)` (= the paper's τ at Ω = 1), whose non-integer
+        rates λ^k f_mesh act as a transmission error at non-integer mesh orders.
 
     Notes
     -----
-    [EC] The series argument is the prescribed mesh angle :math:`z_p\Theta_p(t)`, which
-    equals the paper's dimensionless time :math:`\tau=\omega_n t` at Ω = 1 and keeps the
-    roughness locked to the rotation under speed changes. Both flanks share the
-    argument, as Eq. 28 writes it.
+    [EC] Each W-M term keeps the amplitude normalisation :math:`R_a/R_{ac}(D)` in
+    both drives; with ``"contact"`` the load-share averaging over the 2-3 pairs in
+    contact is part of the model (it makes the force-weighted ripple somewhat
+    smaller than one flank's). Both flanks share the argument, as Eq. 28 writes it.
     """
 
     half_gap: float = 20e-6
@@ -301,8 +315,13 @@ class Backlash:
     scale: float = 1.5
     n_terms: int = 10
     enabled: bool = True
+    drive: Literal["contact", "mesh_angle"] = "contact"
 
     def __post_init__(self) -> None:
+        if self.drive not in ("contact", "mesh_angle"):
+            raise ValueError(
+                f"backlash drive must be contact|mesh_angle, got {self.drive!r}"
+            )
         _finite("backlash half_gap", self.half_gap, nonneg=True)
         if self.half_gap > 5e-3:
             raise ValueError(
@@ -373,6 +392,67 @@ def fractal_backlash_uniform(
     k = backlash.n_terms if n_terms is None else int(n_terms)
     amps, rates = _wm_amplitudes(backlash, k)
     return wm_uniform(float(backlash.half_gap), amps, rates, psi0, dpsi, int(n))
+
+
+FLANK_TABLE_SAMPLES = 8192
+"""Nodes per base pitch of the flank-profile table of the ``"contact"`` drive (linear
+interpolation: error ≤ ~3e-11 m for the default series)."""
+
+
+def flank_profile_table(
+    backlash: Backlash,
+    n_slots: int,
+    *,
+    n_terms: int | None = None,
+    samples: int = FLANK_TABLE_SAMPLES,
+) -> NDArray[np.float64]:
+    r"""Flank profile :math:`R(s)` of the ``"contact"`` drive per contact slot.
+
+    ``table[j, i]`` = :math:`\sum_k a_k \sin(\lambda^k (2\pi i/M + 2\pi j))`, the
+    profile height [m] of a pair in slot j (j base pitches after the newest pair's
+    start of contact) at the fraction i/M of the mesh period, i = 0 ... M.
+    """
+    from synth.integrate import wm_uniform
+
+    k = backlash.n_terms if n_terms is None else int(n_terms)
+    amps, rates = _wm_amplitudes(backlash, k)
+    tab = np.empty((n_slots, samples + 1))
+    for j in range(n_slots):
+        tab[j] = -wm_uniform(
+            0.0, amps, rates, 2 * math.pi * j, 2 * math.pi / samples, samples + 1
+        )
+    return tab
+
+
+def contact_backlash(
+    pinion_angle: ArrayLike,
+    backlash: Backlash,
+    share: NDArray[np.float64],
+    z_pinion: int,
+    *,
+    n_terms: int | None = None,
+) -> NDArray[np.float64]:
+    r"""Backlash of the ``"contact"`` drive at pinion angles [m] (reference path).
+
+    :math:`b = b_0 - \sum_j \mathrm{share}_j(\theta) R(\varphi + 2\pi j)` with
+    :math:`\varphi = z_p\theta \bmod 2\pi` the newest pair's roll distance over
+    the base pitch (times 2π) and ``share`` (max_pairs, n) the load shares k_j/k of
+    the stiffness table over one revolution (linear interpolation in θ). The series
+    is summed directly.
+    """
+    th = np.asarray(pinion_angle, dtype=np.float64)
+    n = share.shape[1]
+    grid = np.arange(n + 1) * (2 * math.pi / n)
+    phi = np.mod(z_pinion * th, 2 * math.pi)
+    k = backlash.n_terms if n_terms is None else int(n_terms)
+    out = np.full_like(th, backlash.half_gap)
+    for j in range(share.shape[0]):
+        sh = np.interp(np.mod(th, 2 * math.pi), grid, np.append(share[j], share[j, 0]))
+        ripple = backlash.half_gap - fractal_backlash(
+            phi + 2 * math.pi * j, backlash, n_terms=k
+        )
+        out -= sh * ripple
+    return out
 
 
 BACKLASH_TAYLOR_TOL = 1e-14

@@ -666,6 +666,55 @@ def wm_uniform(
 
 
 @njit(cache=True)
+def contact_backlash_nodes(
+    b0: float,
+    theta: NDArray[np.float64],
+    share: NDArray[np.float64],
+    z_p: float,
+    profile: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Backlash of the ``"contact"`` drive at pinion angles [m].
+
+    ``b0 - Σ_j share_j(θ) R_j(φ)``, φ = z_p θ mod 2π, with ``share`` (slots, n + 1)
+    the load shares over one revolution (last column = first) and ``profile``
+    (slots, M + 1) the flank profile per slot on φ = 2π i / M (both linearly
+    interpolated); = ``synth.excitation.contact_backlash`` within the table's
+    interpolation error.
+    """
+    n = theta.shape[0]
+    out = np.empty(n)
+    n_s = share.shape[0]
+    n_p = share.shape[1] - 1
+    m = profile.shape[1] - 1
+    two_pi = 2.0 * math.pi
+    inv_dth = n_p / two_pi
+    inv_dphi = m / two_pi
+    for i in range(n):
+        th = theta[i]
+        t = th - two_pi * math.floor(th / two_pi)
+        x = t * inv_dth
+        ix = int(x)
+        if ix >= n_p:
+            ix = n_p - 1
+        fx = x - ix
+        ph = z_p * th
+        ph = ph - two_pi * math.floor(ph / two_pi)
+        y = ph * inv_dphi
+        iy = int(y)
+        if iy >= m:
+            iy = m - 1
+        fy = y - iy
+        acc = 0.0
+        for j in range(n_s):
+            sh = share[j, ix] + fx * (share[j, ix + 1] - share[j, ix])
+            if sh != 0.0:
+                p0 = profile[j, iy]
+                acc += sh * (p0 + fy * (profile[j, iy + 1] - p0))
+        out[i] = b0 - acc
+    return out
+
+
+@njit(cache=True)
 def prescribed_uniform(
     par: NDArray[np.float64], t0: float, dt: float, n: int
 ) -> NDArray[np.float64]:

@@ -199,10 +199,14 @@ def test_speed_profiles_follow_the_prescribed_speed(kind):
     assert np.max(np.abs(r.theta_p - big)) < 0.1  # rad, vs 63-79 rad turned
     smooth = np.convolve(r.omega_p, np.ones(185) / 185, mode="same")  # 10 mesh periods
     assert_allclose(smooth[200:-200], expect[200:-200], rtol=1e-2)
-    inner = slice(50, -50)
     # the mesh stays locked to the pinion angle: stiffness is a function of θ_p only
-    k_expect = np.interp(np.mod(r.theta_p, 2 * np.pi), *_table_xy(r))
-    assert np.corrcoef(k_expect[inner], r.stiffness[inner])[0, 1] > 0.95
+    # (at the integrator's rate: the anti-aliasing FIR band-limits the resampled
+    # stiffness's jumps, the table lookup is not)
+    raw = simulate(
+        PAIR, speed_rpm=600, duration=0.3, fs=5_000, profile=prof, resample=False
+    )
+    k_expect = np.interp(np.mod(raw.theta_p, 2 * np.pi), *_table_xy(raw))
+    assert np.corrcoef(k_expect, raw.stiffness)[0, 1] > 0.99
 
 
 def _table_xy(r):
@@ -395,3 +399,116 @@ def test_divergence_raises_integration_error():
             fs=10_000,
             integration=Integration(max_displacement=1e-9),
         )
+
+
+# ---- review findings 1-3 (anti-aliasing, contact-driven roughness, drive balance)
+
+
+def test_antialias_filter_rejects_everything_that_would_fold():
+    import scipy.signal
+
+    from synth import integrate as K
+    from synth.dynamics import DECIMATION_PASSBAND, _decimation_taps
+
+    for q in (2, 9):
+        taps = _decimation_taps(q).copy()
+        n = 40_000
+        j = np.arange(n)
+        out_rate = 1.0 / q  # output fs in units of the integrator rate
+        for f_out, lo, hi in (
+            (0.5005, 0.0, 1e-4),  # just above fs/2: >= 80 dB down
+            (0.52, 0.0, 1e-4),
+            (1.3, 0.0, 1e-4),
+        ):
+            x = np.cos(2 * np.pi * f_out * out_rate * j)[:, None].repeat(2, 1)
+            x = np.ascontiguousarray(x)
+            y = K.fir_decimate(x, taps, q, 40, (n - 80 * q) // q - 2)[:, 0]
+            amp = np.sqrt(2) * np.std(y)
+            assert lo <= amp <= hi, (q, f_out, amp)
+        # flat (< 1e-3 dB) up to 0.4 fs
+        w = np.linspace(0, DECIMATION_PASSBAND, 400) * 2 * np.pi / q
+        gain = np.abs(scipy.signal.freqz(taps, worN=w)[1])
+        assert np.all(np.abs(20 * np.log10(gain)) < 1e-3)
+
+
+def test_healthy_spectrum_has_lines_only_at_integer_mesh_orders():
+    # 600 rpm, fs 10 kHz: aliases (harmonic n folds to H_(37-n) + 10 Hz) and the
+    # W-M ripple at lambda^k f_mesh used to put lines between the mesh harmonics
+    r = simulate(PAIR, speed_rpm=600, duration=1.0, fs=10_000)
+    x = r.ay_p - r.ay_p.mean()
+    w = np.hanning(x.size)
+    amp = 2 * np.abs(np.fft.rfft(x * w)) / w.sum()
+    f = np.fft.rfftfreq(x.size, 1 / r.fs)
+    db = 20 * np.log10(amp / amp.max() + 1e-300)
+    f_mesh = 270.0
+    dist = np.abs(f - f_mesh * np.round(f / f_mesh))
+    band = (f > 20) & (f < 0.4 * r.fs)
+    floor = np.median(db[band & (dist > 5)])
+    # nothing between the harmonics within 50 dB of the largest line
+    assert db[band & (dist > 3)].max() < -50, f[band & (dist > 3)][
+        np.argmax(db[band & (dist > 3)])
+    ]
+    # no fake pinion-rate (10 Hz) sidebands: at the floor
+    for n in range(1, 19):
+        for s in (-10.0, 10.0):
+            assert db[np.argmin(np.abs(f - (n * f_mesh + s)))] < floor + 15, (n, s)
+
+
+def test_mesh_angle_drive_keeps_the_previous_non_integer_ripple_lines():
+    m = build_model(
+        PAIR,
+        speed_rpm=600,
+        duration=0.5,
+        fs=10_000,
+        backlash=Backlash(drive="mesh_angle"),
+        integration=Integration(settle_time=0.0),
+    )
+    c = build_model(
+        PAIR,
+        speed_rpm=600,
+        duration=0.5,
+        fs=10_000,
+        integration=Integration(settle_time=0.0),
+    )
+    # the half-step backlash tables: 1.5 f_mesh = 405 Hz present only with
+    # "mesh_angle"; the contact drive is periodic with the mesh (healthy pair)
+    for model, present in ((m, True), (c, False)):
+        b = model.btab - model.btab.mean()
+        spec = np.abs(np.fft.rfft(b * np.hanning(b.size)))
+        f = np.fft.rfftfreq(b.size, 0.5 * model.step)
+        line = spec[np.argmin(np.abs(f - 405.0))] / spec.max()
+        assert (line > 0.1) == present, line
+    # the table = the flank profiles summed directly (interpolation error only),
+    # and the contact-driven backlash repeats every mesh period
+    from synth.excitation import contact_backlash
+
+    th = c.prescribed(c.t0 + 0.5 * c.step * np.arange(c.btab.size))[0]
+    share = c.info["contact_share"]
+    ref = contact_backlash(th, c.backlash, share, PAIR.z_pinion, n_terms=c.wm_terms)
+    # (away from the mesh boundaries themselves, where the newest pair's phase
+    # z_p θ mod 2π may round to either side)
+    phase = np.mod(PAIR.z_pinion * th, 2 * np.pi)
+    away = np.minimum(phase, 2 * np.pi - phase) > 1e-9
+    assert away.mean() > 0.999
+    assert_allclose(c.btab[away], ref[away], rtol=0, atol=1e-10)
+    shifted = contact_backlash(
+        th + 2 * np.pi / PAIR.z_pinion,
+        c.backlash,
+        share,
+        PAIR.z_pinion,
+        n_terms=c.wm_terms,
+    )
+    assert_allclose(shifted[away], ref[away], rtol=0, atol=1e-12)
+
+
+def test_held_speed_starts_balanced_no_drive_transient():
+    # 600 rpm defaults: u_p = θ_p − Θ_p(t) neither lags (was 11 mrad) nor drifts
+    # over the record (was 4 mrad over 1 s: the drive mode, τ = 0.11 s)
+    r = simulate(PAIR, speed_rpm=600, duration=1.0, fs=10_000)
+    up = r.theta_p - 600 * 2 * np.pi / 60 * r.time
+    first, last = up[:1000].mean(), up[-1000:].mean()
+    assert abs(last - first) < 2e-4
+    assert np.max(np.abs(up)) < 1e-3
+    # the mean drive torque balances the mean mesh force and friction
+    loss = r.drive_torque.mean() - r.input_torque
+    assert 0 < loss < 0.02 * r.input_torque

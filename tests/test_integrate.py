@@ -46,9 +46,25 @@ def compiled_rhs(model):
     dy = np.empty(12)
     aux = np.empty(5)
     b0, amps, rate = backlash_series(model)
+    contact = model.btab.shape[0] > 1 and model.backlash.drive == "contact"
+    if contact:  # the flank profiles summed directly (smooth), shares interpolated
+        share = model.info["contact_share"]
+        share_w = np.hstack([share, share[:, :1]])
+        n_sh = share.shape[1]
+        lam = rate / (PAIR.z_pinion * model.par[K.P_W0])
+        slots = 2 * np.pi * np.arange(share.shape[0])
 
     def f(t, y):
-        b = b0 - float(np.dot(amps, np.sin(rate * t))) if amps.size else b0
+        if contact:
+            th = model.par[K.P_W0] * t
+            x = (th % (2 * np.pi)) * n_sh / (2 * np.pi)
+            i = min(int(x), n_sh - 1)
+            sh = share_w[:, i] + (x - i) * (share_w[:, i + 1] - share_w[:, i])
+            phi = (PAIR.z_pinion * th) % (2 * np.pi)
+            prof = np.sin(np.outer(phi + slots, lam)) @ amps
+            b = b0 - float(sh @ prof)
+        else:
+            b = b0 - float(np.dot(amps, np.sin(rate * t))) if amps.size else b0
         K.rhs(t, y, b, model.par, model.ptab, model.gtab, dy, aux)
         return dy.copy()
 
@@ -82,7 +98,13 @@ def relative_l2(out, ref):
 
 
 def test_backlash_series_matches_table():
-    m = build_model(PAIR, speed_rpm=600, duration=0.01, fs=10_000)
+    m = build_model(
+        PAIR,
+        speed_rpm=600,
+        duration=0.01,
+        fs=10_000,
+        backlash=Backlash(drive="mesh_angle"),
+    )
     b0, amps, rate = backlash_series(m)
     t = m.t0 + 0.5 * m.step * np.arange(m.btab.size)
     direct = b0 - np.sin(np.outer(t, rate)) @ amps
@@ -116,7 +138,9 @@ def test_backlash_table_at_varying_speed_equals_series(profile, rpm):
 
     if profile.kind == "ramp":
         profile = SpeedProfile(kind="ramp", end_rpm=profile.end_rpm / 600 * rpm)
-    bl = Backlash(roughness=(1.6e-6, 1.6e-6), fractal_dimension=(1.5, 1.5))
+    bl = Backlash(
+        roughness=(1.6e-6, 1.6e-6), fractal_dimension=(1.5, 1.5), drive="mesh_angle"
+    )
     m = build_model(
         PAIR, speed_rpm=rpm, duration=0.4, fs=10_000, profile=profile, backlash=bl
     )
@@ -281,7 +305,10 @@ def test_fir_decimate_equals_resample_poly():
 
     x = np.random.default_rng(1).normal(size=(4000, 24))
     for q in (2, 3, 9):
-        ref = scipy.signal.resample_poly(np.ascontiguousarray(x.T), 1, q, axis=1).T
-        first, n_out = 12, (4000 - 2 * 12 * q) // q
-        y = K.fir_decimate(x, _decimation_taps(q).copy(), q, first, n_out)
+        taps = _decimation_taps(q).copy()
+        ref = scipy.signal.resample_poly(
+            np.ascontiguousarray(x.T), 1, q, axis=1, window=taps
+        ).T
+        first, n_out = 32, (4000 - 2 * 32 * q) // q
+        y = K.fir_decimate(x, taps, q, first, n_out)
         assert_allclose(y, ref[first : first + n_out], rtol=0, atol=1e-13)
