@@ -9,9 +9,14 @@ The fixed parameter set of the sweeps (:func:`sweep_model`), not tuned to the pa
 figures: Table 2 pair, healthy unless a spall is given, 20 kW input at every speed,
 fractal backlash R_a = 0.8 µm, D = 1.1, λ = 1.5, Xu friction (20 cP), mesh TE 10 µm,
 support 1e8 N/m with ζ = 0.02, b0 = 20 µm for the Ω sweep, Ω = 1.2 for the backlash
-sweep. The integrator step is T_mesh / ``steps_per_mesh`` so that the Poincaré
-instants are integrator nodes. Note that λ = 1.5 = 3/2 makes the W-M forcing
-periodic over 2^(K-1) mesh periods, so a strictly period-1 response exists only
+sweep. The integrator step is the default accuracy-based one (ω_max h ≤ 0.35, at
+least ``steps_per_mesh`` per mesh period) rounded to a whole fraction of T_mesh so
+that the Poincaré instants are integrator nodes; the discarded transient is
+max(n_transient T_mesh, ``transient_seconds``) (default 0.91 s, 8 time constants
+of the speed-controlled drive) and 1024 mesh periods are recorded, enough for the
+0-1 test, whose verdict has an undetermined band 0.3 < K < 0.7. Note that
+λ = 1.5 = 3/2 makes the W-M forcing periodic over 2^(K-1) mesh periods, so a
+strictly period-1 response exists only
 without roughness; the classifier's tolerance decides what counts as one point.
 
 References
@@ -39,6 +44,7 @@ from synth.dynamics import (
     B_C,
     Backlash,
     Integration,
+    SpeedControl,
     TransmissionError,
     build_model,
     omega_from_rpm,
@@ -48,6 +54,10 @@ from synth.dynamics import (
 from synth.params import GearPair, Spall
 
 __all__ = [
+    "DRIVE_SETTLE_FACTOR",
+    "DRIVE_SETTLE_TIME",
+    "ZERO_ONE_BAND",
+    "ZERO_ONE_MIN_POINTS",
     "PointResult",
     "SweepResult",
     "classify",
@@ -130,10 +140,25 @@ def zero_one_test(
     return float(np.median(ks))
 
 
+ZERO_ONE_MIN_POINTS = 1000
+"""Fewest Poincaré points the 0-1 test is trusted with (its K converges like
+1/sqrt(N); below this a non-periodic series is ``undetermined``)."""
+
+ZERO_ONE_BAND = (0.3, 0.7)
+"""K ≤ 0.3: regular (quasi-periodic); K ≥ 0.7: chaotic; in between ``undetermined``
+(intermittency, slow transients, strange non-chaotic sets, too few points)."""
+
+
 def classify(
-    points: ArrayLike, *, scale: float, rel_tol: float = 0.02, max_period: int = 16
+    points: ArrayLike,
+    *,
+    scale: float,
+    rel_tol: float = 0.02,
+    max_period: int = 16,
+    min_points: int = ZERO_ONE_MIN_POINTS,
+    band: tuple[float, float] = ZERO_ONE_BAND,
 ) -> tuple[str, int, float]:
-    """Classify a Poincaré series: ``period-n``, ``quasi-periodic`` or ``chaotic``.
+    """Classify a Poincaré series: ``period-n``, ``quasi-periodic``, ``chaotic``.
 
     Parameters
     ----------
@@ -147,12 +172,17 @@ def classify(
         every j (smallest such n).
     max_period : int, default 16
         Largest n tested.
+    min_points : int, default :data:`ZERO_ONE_MIN_POINTS` (1000)
+        Fewest points for the 0-1 test's verdict on a non-periodic series.
+    band : (float, float), default :data:`ZERO_ONE_BAND` (0.3, 0.7)
+        K at or below ``band[0]``: ``quasi-periodic``; at or above ``band[1]``:
+        ``chaotic``; strictly between: ``undetermined``.
 
     Returns
     -------
     regime : str
-        ``period-n``, else ``chaotic`` when the 0-1 test gives K ≥ 0.5, else
-        ``quasi-periodic``.
+        ``period-n``; else from the 0-1 test K: ``quasi-periodic``, ``chaotic`` or
+        ``undetermined`` (K inside the band, or fewer than ``min_points`` points).
     n_distinct : int
         Distinct Poincaré values (clusters closer than the tolerance).
     k : float
@@ -163,13 +193,18 @@ def classify(
         raise ValueError(
             f"need more than {2 * max_period} Poincaré points, got {x.size}"
         )
+    lo, hi = band
+    if not 0 <= lo <= hi <= 1:
+        raise ValueError(f"band must satisfy 0 <= low <= high <= 1, got {band!r}")
     tol = rel_tol * max(float(scale), 1e-300)
     n_distinct = count_distinct(x, tol=tol)
     for n in range(1, max_period + 1):
         if np.max(np.abs(x[n:] - x[:-n])) <= tol:
             return f"period-{n}", n_distinct, float("nan")
     k = zero_one_test(x)
-    return ("chaotic" if k >= 0.5 else "quasi-periodic"), n_distinct, k
+    if x.size < min_points or lo < k < hi:
+        return "undetermined", n_distinct, k
+    return ("chaotic" if k >= hi else "quasi-periodic"), n_distinct, k
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -221,6 +256,21 @@ class PointResult:
     waveform: NDArray[np.float64] | None = None
 
 
+DRIVE_SETTLE_FACTOR = 8.0
+"""Drive time constants in :data:`DRIVE_SETTLE_TIME` (e^-8 = 3e-4 left)."""
+
+DRIVE_SETTLE_TIME = DRIVE_SETTLE_FACTOR / (
+    SpeedControl().damping_ratio * 2 * math.pi * SpeedControl().bandwidth_hz
+)
+"""Default discarded time of a sweep point [s]: 8 time constants
+τ = 1/(ζ_c ω_c) = 0.114 s of the nominal speed-controlled drive's rigid-body mode
+(``SpeedControl`` defaults, 2 Hz, ζ_c = 0.7), i.e. 0.91 s. The balanced start
+(``Integration(balance_drive=True)``) does not remove that slow transient at every
+sweep point: with the mesh TE at Ω = 0.5 the Poincaré mean still relaxes with it
+after 200 mesh periods (0.12 s: first- and second-half means 1.4 standard
+deviations apart; 0.08 after 0.91 s, see ``tests/test_nonlinear.py``)."""
+
+
 def run_point(
     pair: GearPair,
     spall: Spall | None,
@@ -228,8 +278,9 @@ def run_point(
     omega: float,
     backlash: float,
     n_transient: int = 200,
-    n_record: int = 256,
+    n_record: int = 1024,
     steps_per_mesh: int = 48,
+    transient_seconds: float | None = None,
     y0: NDArray[np.float64] | None = None,
     keep_waveform: bool = False,
     direction: str = "-",
@@ -248,10 +299,19 @@ def run_point(
         Ω = z_p ω_p / ω_n [-].
     backlash : float
         b0 / b_c, b_c = 1 µm [-].
-    n_transient, n_record : int
-        Mesh periods discarded and recorded.
+    n_transient : int, default 200
+        Mesh periods discarded (at least; see ``transient_seconds``).
+    n_record : int, default 1024
+        Mesh periods recorded (Poincaré points; the 0-1 test needs ≥
+        :data:`ZERO_ONE_MIN_POINTS`).
     steps_per_mesh : int, default 48
-        RK4 steps per mesh period (the Poincaré instants are nodes).
+        Fewest RK4 steps per mesh period. The step is the default accuracy-based
+        one of :class:`~synth.dynamics.Integration` (ω_max h ≤ 0.35) rounded down
+        to a whole fraction of the mesh period, so the Poincaré instants are nodes.
+    transient_seconds : float, optional
+        Discarded time [s]; the transient is
+        max(n_transient T_mesh, transient_seconds). Default
+        :data:`DRIVE_SETTLE_TIME` (0.91 s, the drive's settling).
     y0 : ndarray, optional
         Initial state (continuation); default the static equilibrium.
     keep_waveform : bool
@@ -273,6 +333,10 @@ def run_point(
         raise ValueError(f"omega must be > 0, got {omega!r}")
     if not (math.isfinite(backlash) and backlash >= 0):
         raise ValueError(f"backlash must be >= 0, got {backlash!r}")
+    if transient_seconds is None:
+        transient_seconds = DRIVE_SETTLE_TIME
+    if not (math.isfinite(transient_seconds) and transient_seconds >= 0):
+        raise ValueError(f"transient_seconds must be >= 0, got {transient_seconds!r}")
     if k_mean is None:
         from synth.dynamics import _mesh_stiffness_cached
 
@@ -280,6 +344,8 @@ def run_point(
     rpm = rpm_from_omega(pair, omega, k_mean)
     f_mesh = pair.mesh_frequency(rpm)
     t_mesh = 1.0 / f_mesh
+    # whole mesh periods, so that the record starts at mesh phase 0
+    transient = math.ceil(max(n_transient, transient_seconds / t_mesh) - 1e-9) * t_mesh
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # Xu's fit at light load
         model = build_model(
@@ -290,10 +356,12 @@ def run_point(
             fs=f_mesh,
             backlash=Backlash(half_gap=backlash * B_C, roughness=roughness),
             transmission_error=TransmissionError(amplitude=te_amplitude),
+            # step=None: h = T_mesh / q with q = ceil(T_mesh / min(0.35 / ω_max,
+            # T_mesh / steps_per_mesh)) (fs = f_mesh): accuracy-based, and the
+            # mesh instants are nodes
             integration=Integration(
-                step=t_mesh / steps_per_mesh,
-                settle_time=n_transient * t_mesh,
-                omega_step=2.5,
+                steps_per_mesh=steps_per_mesh,
+                settle_time=transient,
             ),
         )
     n_settle = round(-model.t0 / model.step)
@@ -387,8 +455,9 @@ def sweep(
     workers: int | None = None,
     progress: bool = True,
     n_transient: int = 200,
-    n_record: int = 256,
+    n_record: int = 1024,
     steps_per_mesh: int = 48,
+    transient_seconds: float | None = None,
 ) -> SweepResult:
     """Bifurcation sweep over Ω or the dimensionless backlash.
 
@@ -412,7 +481,9 @@ def sweep(
     progress : bool, default True
         tqdm progress bar.
     n_transient, n_record, steps_per_mesh : int
-        See :func:`run_point`.
+        See :func:`run_point` (defaults 200, 1024, 48).
+    transient_seconds : float, optional
+        See :func:`run_point` (default :data:`DRIVE_SETTLE_TIME`).
 
     Returns
     -------
@@ -434,6 +505,7 @@ def sweep(
         n_transient=n_transient,
         n_record=n_record,
         steps_per_mesh=steps_per_mesh,
+        transient_seconds=transient_seconds,
         k_mean=k_mean,
     )
 

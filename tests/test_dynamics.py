@@ -153,7 +153,12 @@ def test_manufacturing_errors_show_sidebands_and_spall_still_stands_out(rig):
     assert np.all(healthy_err > perfect + 30)  # errors give shaft-rate sidebands
     assert np.all(healthy_err > -60)
     # the spall still adds sideband energy on top of the errors' (first harmonic)
-    assert spall_err[0] - healthy_err[0] > 3
+    gain = spall_err - healthy_err
+    print(
+        "spalled+errors minus healthy+errors, +-10 Hz sidebands at 1-3 x 270 Hz: "
+        + ", ".join(f"{g:+.1f} dB" for g in gain)
+    )
+    assert gain[0] > 3
     # and its impulse still stands out of the synchronous residual
     c_err = crest(shaft_order_residual(rig["healthy_err"].y_p, 10_000))
     c_spall = crest(shaft_order_residual(rig["spall_err"].y_p, 10_000))
@@ -512,3 +517,99 @@ def test_held_speed_starts_balanced_no_drive_transient():
     # the mean drive torque balances the mean mesh force and friction
     loss = r.drive_torque.mean() - r.input_torque
     assert 0 < loss < 0.02 * r.input_torque
+
+
+def test_omega_sweep_resonance_is_the_2to1_superharmonic_of_the_loa_mode():
+    # linear limit with the time-varying stiffness as the only excitation (no gap,
+    # no friction, no TE, no roughness): the x_p amplitude over Ω ∈ [0.5, 1.3]
+    # peaks where twice the mesh frequency meets the line-of-action mode of the
+    # linearised matrices (at the healthy mean stiffness), Ω = ω_mode / (2 ω_n)
+    from synth.dynamics import _mesh_stiffness_cached
+
+    k_mean = float(_mesh_stiffness_cached(PAIR, None, 100).mean)
+    m, _, k = linearised_matrices(PAIR, mesh_stiffness=k_mean)
+    w = natural_frequencies(m, k)
+    w_n = math.sqrt(k_mean / PAIR.equivalent_mass)
+    # the highest mode is the mesh (line-of-action) mode, ≈ 4.16 kHz
+    assert 4.0e3 < w[-1] / (2 * np.pi) < 4.3e3
+    predicted = w[-1] / (2 * w_n)
+    lin = {key: v for key, v in LINEAR.items() if key != "mesh"}
+
+    def amplitude(om):
+        rpm = rpm_from_omega(PAIR, om, k_mean)
+        f_mesh = PAIR.mesh_frequency(rpm)
+        model = build_model(
+            PAIR, speed_rpm=rpm, duration=64 / f_mesh, fs=8 * f_mesh, **lin
+        )
+        out = run_model(model, record_from=round(-model.t0 / model.step))
+        return float(np.std(out[:-1, 2]))  # x_p over 64 whole mesh periods
+
+    coarse = np.round(np.arange(0.5, 1.3 + 1e-9, 0.05), 4)
+    a = np.array([amplitude(om) for om in coarse])
+    i = int(np.argmax(a))
+    assert 0 < i < coarse.size - 1  # an interior peak, not the primary one at 1.27
+    d_fine = 0.0025
+    fine = np.arange(coarse[i] - 0.05, coarse[i] + 0.05 + 1e-9, d_fine)
+    af = np.array([amplitude(om) for om in fine])
+    j = int(np.argmax(af))
+    assert 0 < j < fine.size - 1
+    # vertex of the parabola through the top three points
+    y0, y1, y2 = af[j - 1 : j + 2]
+    peak = fine[j] + 0.5 * d_fine * (y0 - y2) / (y0 - 2 * y1 + y2)
+    print(
+        f"resonance at Omega = {peak:.4f} (grid {fine[j]:.4f}); eigenvalue "
+        f"prediction {predicted:.4f} (mode {w[-1] / (2 * np.pi):.1f} Hz = "
+        f"{w[-1] / w_n:.4f} w_n); paper 0.6218"
+    )
+    assert abs(peak - predicted) < d_fine, (peak, predicted)
+    assert af[j] > 1.5 * a[-1]  # it is the sweep's resonance, above Ω = 1.3
+
+
+def test_energy_conserved_without_damping_and_drift_shrinks_like_h5():
+    # no damping, no friction, constant stiffness, no gap/TE, drive off, no load:
+    # E = ½ q̇ᵀMq̇ + ½ qᵀKq of the vibration (the rigid rotation's momentum is
+    # conserved separately) is an invariant; RK4 loses ~ (ω h)^6 / 144 of a mode's
+    # amplitude per step, so the drift over a fixed time goes like h^5
+    pair = dataclasses.replace(PAIR, mesh_damping_ratio=0.0)
+    support = Support(damping_ratio=0.0)
+    rng = np.random.default_rng(1)
+    y0 = np.zeros(12)
+    y0[:6] = rng.normal(size=6) * np.array([1e-5, 1e-5, 1e-6, 1e-6, 1e-6, 1e-6])
+    y0[6:] = rng.normal(size=6) * 1e-3
+
+    def drift(step):
+        model = build_model(
+            pair,
+            speed_rpm=600,
+            duration=0.2,
+            fs=10_000,
+            load=Load(torque=0.0),
+            support=support,
+            drive=SpeedControl(bandwidth_hz=0),
+            integration=Integration(settle_time=0.0, step=step),
+            **LINEAR,
+        )
+        out = run_model(dataclasses.replace(model, y0=y0))
+        m, _, k = linearised_matrices(
+            pair, mesh_stiffness=float(model.ptab[0, 0]), support=support
+        )
+        q, v = out[:, :6], out[:, 6:12]
+        e = 0.5 * np.einsum("ni,ij,nj->n", v, m, v)
+        e += 0.5 * np.einsum("ni,ij,nj->n", q, k, q)
+        w_h = model.step * model.natural_frequencies[-1]
+        return model.step, float(np.max(np.abs(e - e[0])) / e[0]), w_h
+
+    h, d1, w_h = drift(None)  # the default step
+    _, d2, _ = drift(h / 2)
+    _, d4, _ = drift(h / 4)
+    print(
+        f"energy drift over 0.2 s: {d1:.3g} (default h = {h:.3g} s, w h = "
+        f"{w_h:.3f}), {d2:.3g} (h/2), {d4:.3g} (h/4); ratios {d1 / d2:.1f}, "
+        f"{d2 / d4:.1f} (2^5 = 32)"
+    )
+    # the drift is RK4's numerical damping of the 4.16 kHz mode, an equivalent
+    # damping ratio (ω h)^5 / 144 = 2.6e-5 at the default step, 2300 x below the
+    # physical mesh damping ratio 0.06
+    assert w_h**5 / 144 < 1e-4
+    assert d1 < 0.25 and d2 < 1e-2 and d4 < 3e-4
+    assert 20 < d1 / d2 < 40 and 25 < d2 / d4 < 40

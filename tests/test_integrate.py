@@ -257,6 +257,31 @@ def test_rk4_matches_solve_ivp_dop853_over_50_mesh_periods():
     assert err <= 1e-3, err
 
 
+@pytest.mark.slow
+def test_rk4_step_accuracy_at_3000_rpm_default_step():
+    # the top of the dataset's speed range, default step at fs = 10 kHz
+    # (h = 11.1 us, omega_max h = 0.33, 33 steps per mesh period), 50 mesh
+    # periods, same reference as above. Measured: relative L2 8.4e-3, i.e. above
+    # the 1e-3 met at 600 rpm; halving omega_max h gives 2.7e-3 (a ratio of 3,
+    # not 16: the piecewise-linear pinion-angle tables, crossed 5x faster, limit
+    # the order), so the documented bound at 3000 rpm is 1e-2, not 1e-3
+    fs = 10_000.0
+    f_mesh = PAIR.mesh_frequency(3000)
+    m = build_model(
+        PAIR,
+        speed_rpm=3000,
+        duration=50 / f_mesh,
+        fs=fs,
+        integration=Integration(settle_time=0.0),
+    )
+    assert m.step * m.natural_frequencies[-1] <= 0.35
+    out = run_model(m)[:: m.decimation]
+    ref = reference(m, np.arange(out.shape[0]) / fs)
+    err = relative_l2(out, ref)
+    print(f"3000 rpm RK4 vs DOP853: relative L2 error {err:.3g} at h = {m.step:.3g} s")
+    assert err < 1e-2, err
+
+
 def test_rk4_is_fourth_order_on_a_smooth_problem():
     # constant stiffness, no gap, no TE (tables are piecewise linear, hence not
     # smooth): a linear ODE; halving h divides the error by ~16

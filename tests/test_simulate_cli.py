@@ -93,6 +93,16 @@ def test_simulate_cli_writes_csv_and_plot(tmp_path, capsys):
         (["--rpm", "nan"], "finite"),
         (["--rpm", "600", "--fs", "1000", "--max-frequency", "800"], "below twice"),
         (["--rpm", "600", "--spall", "1,2"], "--spall must be"),
+        # fs must resolve the mesh frequency even without --max-frequency
+        (["--rpm", "600", "--fs", "400"], "twice the mesh frequency (270 Hz"),
+        (["--rpm", "600", "--fs", "540"], "twice the mesh frequency"),
+        (["--rpm", "600", "--end-rpm", "3000", "--fs", "2000"], "at 3000 rpm"),
+        # 20 kW at 1 rpm is 191 kN m: the cause named, not "reduce the step"
+        (["--rpm", "1"], "input torque of 1.91e+05 N m"),
+        (["--rpm", "600", "--torque", "5000"], "beyond the 3e+04 N the teeth"),
+        (["--rpm", "600", "--fs", "2e6"], "--fs must be <= 1e+06 Hz"),
+        (["--rpm", "600", "--errors", "--seed", "-1"], "--seed must be"),
+        (["--rpm", "600", "--eccentricity", "nan"], "--eccentricity must be"),
     ],
 )
 def test_simulate_cli_bad_input_one_line(tmp_path, capsys, argv, match):
@@ -160,3 +170,15 @@ def test_help_lists_flags():
     ).stdout
     for flag in ("--rpm", "--spall", "--duration", "--fs", "--out", "--plot"):
         assert flag in h
+
+
+def test_simulate_cli_accepts_the_documented_minimum_speed(tmp_path):
+    from synth.commands.simulate import max_mesh_force
+
+    pair = GearPair.paper()
+    f_cap = max_mesh_force(pair)
+    assert f_cap == pytest.approx(1e9 * 0.02 * 0.005 * 0.3)
+    # 20 kW needs >= 99.7 rpm; just above it runs (no divergence at that torque)
+    out = tmp_path / "slow.csv"
+    argv = ["simulate", "--rpm", "105", "--duration", "0.05", "--out", str(out)]
+    assert cli.main(argv) == 0 and out.exists()

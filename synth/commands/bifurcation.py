@@ -65,7 +65,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--transient", type=int, default=200, help="mesh periods discarded"
     )
-    parser.add_argument("--record", type=int, default=256, help="mesh periods recorded")
+    parser.add_argument(
+        "--transient-seconds",
+        type=float,
+        default=None,
+        help="discarded time [s]; the transient is max(--transient mesh periods, "
+        "this) (default 0.91 s, the drive's settling)",
+    )
+    parser.add_argument(
+        "--record",
+        type=int,
+        default=1024,
+        help="mesh periods recorded (the 0-1 test needs >= 1000; default 1024)",
+    )
     parser.add_argument("--workers", type=int, help="processes (default: all cores)")
 
 
@@ -82,6 +94,9 @@ def run(args: argparse.Namespace) -> int:
             )
     if args.record <= 40 or args.transient < 0:
         raise UserError("--record must be > 40 and --transient >= 0 mesh periods")
+    ts = args.transient_seconds
+    if ts is not None and not (math.isfinite(ts) and ts >= 0):
+        raise UserError(f"--transient-seconds must be a number >= 0, got {ts}")
     values = np.linspace(args.start, args.stop, args.steps)
     result = sweep(
         GearPair.paper(),
@@ -94,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         n_transient=args.transient,
         n_record=args.record,
+        transient_seconds=args.transient_seconds,
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     plot_bifurcation(result, args.out)

@@ -33,7 +33,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--transient", type=int, default=200, help="mesh periods discarded"
     )
-    parser.add_argument("--record", type=int, default=256, help="mesh periods recorded")
+    parser.add_argument(
+        "--transient-seconds",
+        type=float,
+        default=None,
+        help="discarded time [s]; the transient is max(--transient mesh periods, "
+        "this) (default 0.91 s, the drive's settling)",
+    )
+    parser.add_argument(
+        "--record",
+        type=int,
+        default=1024,
+        help="mesh periods recorded (the 0-1 test needs >= 1000; default 1024)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,6 +56,9 @@ def run(args: argparse.Namespace) -> int:
             raise UserError(f"--{name} must be a number > 0, got {v}")
     if args.record <= 40 or args.transient < 0:
         raise UserError("--record must be > 40 and --transient >= 0 mesh periods")
+    ts = args.transient_seconds
+    if ts is not None and not (math.isfinite(ts) and ts >= 0):
+        raise UserError(f"--transient-seconds must be a number >= 0, got {ts}")
     point = run_point(
         GearPair.paper(),
         parse_spall(args.spall),
@@ -51,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         backlash=args.backlash,
         n_transient=args.transient,
         n_record=args.record,
+        transient_seconds=args.transient_seconds,
         keep_waveform=True,
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -22,7 +22,26 @@ from synth.dynamics import (
 )
 from synth.params import GearPair
 
-__all__ = ["HELP", "add_arguments", "plot_response", "run"]
+__all__ = [
+    "HELP",
+    "LEWIS_FORM_FACTOR",
+    "MAX_FS",
+    "TOOTH_BENDING_LIMIT",
+    "add_arguments",
+    "max_mesh_force",
+    "plot_response",
+    "run",
+]
+
+MAX_FS = 1e6
+"""Highest output sample rate of ``gearspall simulate`` [Hz] (the integrator step
+is at most 1/fs; above 1 MHz a run is a memory/time accident, not a recording)."""
+
+TOOTH_BENDING_LIMIT = 1e9
+"""Root bending stress the teeth carry at most [Pa] (case-hardened steel, generous)."""
+
+LEWIS_FORM_FACTOR = 0.3
+"""Lewis form factor Y of the tooth root [-] (about 0.3 for 20 deg teeth)."""
 
 HELP = "simulate the 6-DOF spalled gear pair and write a recording CSV"
 
@@ -121,19 +140,79 @@ def plot_response(path: Path, r: Response) -> None:
     plt.close(fig)
 
 
+def max_mesh_force(pair: GearPair) -> float:
+    """Largest mean mesh force the teeth carry [N]: Lewis, σ_max b m Y.
+
+    With :data:`TOOTH_BENDING_LIMIT` and :data:`LEWIS_FORM_FACTOR`: 30 kN for the
+    paper's pair (b = 20 mm, m = 5 mm), so its 20 kW input needs >= 100 rpm.
+    """
+    return TOOTH_BENDING_LIMIT * pair.face_width * pair.module * LEWIS_FORM_FACTOR
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the simulation and write the outputs."""
-    for name in ("rpm", "duration", "fs", "power", "backlash", "te"):
+    for name in (
+        "rpm",
+        "duration",
+        "fs",
+        "power",
+        "backlash",
+        "te",
+        "eccentricity",
+        "pitch_error",
+    ):
         v = getattr(args, name)
         if not math.isfinite(v):
-            raise UserError(f"--{name} must be a finite number, got {v}")
+            raise UserError(
+                f"--{name.replace('_', '-')} must be a finite number, got {v}"
+            )
+    for name in ("torque", "end_rpm", "max_frequency"):
+        v = getattr(args, name)
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise UserError(f"--{name.replace('_', '-')} must be a number > 0, got {v}")
     if args.rpm <= 0:
         raise UserError(f"--rpm must be > 0, got {args.rpm:g}")
     if args.duration <= 0:
         raise UserError(f"--duration must be > 0 s, got {args.duration:g}")
     if args.fs <= 0:
         raise UserError(f"--fs must be > 0 Hz, got {args.fs:g}")
+    if args.fs > MAX_FS:
+        raise UserError(f"--fs must be <= {MAX_FS:g} Hz, got {args.fs:g}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be an integer >= 0, got {args.seed}")
+    if args.power < 0:
+        raise UserError(f"--power must be >= 0 kW, got {args.power:g}")
     pair = GearPair.paper()
+    top_rpm = max(args.rpm, args.end_rpm or 0.0)
+    f_mesh = pair.mesh_frequency(top_rpm)
+    if args.fs <= 2 * f_mesh:
+        raise UserError(
+            f"--fs {args.fs:g} Hz must be above twice the mesh frequency "
+            f"({f_mesh:g} Hz at {top_rpm:g} rpm), i.e. > {2 * f_mesh:g} Hz"
+        )
+    low_rpm = min(args.rpm, args.end_rpm or math.inf)
+    torque = (
+        args.torque
+        if args.torque is not None
+        else args.power * 1e3 / (low_rpm * 2 * math.pi / 60)
+    )
+    force, f_cap = torque / pair.pinion.base_radius, max_mesh_force(pair)
+    if force > f_cap:
+        source = (
+            f"--torque {args.torque:g} N m"
+            if args.torque is not None
+            else f"--power {args.power:g} kW at {low_rpm:g} rpm"
+        )
+        min_rpm = args.power * 1e3 / (f_cap * pair.pinion.base_radius) * 60 / math.tau
+        hint = (
+            "lower --torque"
+            if args.torque is not None
+            else f"raise --rpm to >= {min_rpm:.3g} rpm or give --torque"
+        )
+        raise UserError(
+            f"{source} is an input torque of {torque:.3g} N m (mean mesh force "
+            f"{force:.3g} N), beyond the {f_cap:.3g} N the teeth carry: {hint}"
+        )
     spall = parse_spall(args.spall)
     errors = ManufacturingErrors()
     if args.errors:
