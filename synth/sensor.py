@@ -238,8 +238,8 @@ def anti_alias_sos(
         Largest passband ripple of the two-pass response [dB]; each pass
         gets half.
     attenuation_db : float, default 80.0
-        Smallest stopband attenuation [dB], met by each pass (the two-pass
-        response is twice as far down).
+        Smallest stopband attenuation of the two-pass response [dB]; each
+        pass gets half.
 
     Returns
     -------
@@ -250,7 +250,8 @@ def anti_alias_sos(
     Like the digital filter of a sigma-delta DAQ: flat within 0.1 dB to
     0.4 fs_out and at least 80 dB down from the output Nyquist frequency on,
     so nothing folds back into the band (order from
-    :func:`scipy.signal.ellipord`, made odd for unit gain at 0 Hz: 11 here).
+    :func:`scipy.signal.ellipord` for half the ripple and attenuation per
+    pass, made odd for unit gain at 0 Hz: 7 at fs_in = 90 kHz, fs_out = 10 kHz).
     """
     if not (0 < fs_out <= fs_in):
         raise ValueError(
@@ -262,12 +263,11 @@ def anti_alias_sos(
             f"{passband!r}, {stopband!r}"
         )
     wp, ws = passband * fs_out, stopband * fs_out
-    rp = 0.5 * ripple_db  # per pass: forward-backward squares the magnitude
-    order, wn = signal.ellipord(wp, ws, rp, attenuation_db, fs=fs_in)
+    # per pass half of each figure: forward-backward squares the magnitude
+    rp, rs = 0.5 * ripple_db, 0.5 * attenuation_db
+    order, wn = signal.ellipord(wp, ws, rp, rs, fs=fs_in)
     order += 1 - order % 2  # odd: unit gain at 0 Hz (the ripple dips below it)
-    return signal.ellip(
-        order, rp, attenuation_db, wn, btype="low", output="sos", fs=fs_in
-    )
+    return signal.ellip(order, rp, rs, wn, btype="low", output="sos", fs=fs_in)
 
 
 def anti_alias(x: ArrayLike, fs_in: float, fs_out: float) -> NDArray[np.float64]:

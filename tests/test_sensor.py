@@ -51,7 +51,9 @@ def test_transfer_path_is_the_base_excitation_transmissibility(fn, zeta):
     assert abs(grid[np.argmax(np.abs(hg))] - fn) < 0.03 * fn
 
 
-def test_anti_alias_filter_passes_the_band_and_stops_what_would_fold():
+def test_each_anti_alias_pass_meets_half_the_specification():
+    # anti_alias runs the design forward and backward, so each pass needs half the
+    # ripple and half the attenuation (the applied response is tested below)
     for fs_in in (40_000.0, 120_000.0):
         fs = 10_000.0
         sos = anti_alias_sos(fs_in, fs)
@@ -61,8 +63,8 @@ def test_anti_alias_filter_passes_the_band_and_stops_what_would_fold():
             fs=fs_in,
         )
         db = 20 * np.log10(np.abs(h))
-        assert np.all(np.abs(db[:3]) <= 0.1 + 1e-6)  # flat to 0.4 fs
-        assert np.all(db[3:] <= -80 + 1e-6)  # nothing folds back
+        assert np.all(np.abs(db[:3]) <= 0.05 + 1e-6)  # flat to 0.4 fs
+        assert np.all(db[3:] <= -40 + 1e-6)  # each pass: half of the 80 dB
 
 
 def test_applied_anti_alias_response_is_flat_and_stops_what_would_fold():
