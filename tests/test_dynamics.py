@@ -613,3 +613,29 @@ def test_energy_conserved_without_damping_and_drift_shrinks_like_h5():
     assert w_h**5 / 144 < 1e-4
     assert d1 < 0.25 and d2 < 1e-2 and d4 < 3e-4
     assert 20 < d1 / d2 < 40 and 25 < d2 / d4 < 40
+
+
+def test_spall_enters_where_tooth_0_reaches_the_spall():
+    # the spalled stiffness is looked up by the total pinion angle: in the response,
+    # k departs from the healthy table exactly where mesh_stiffness puts the spall's
+    # first section (10.13 deg after tooth 0 enters mesh at pinion angle 0)
+    from synth.stiffness import mesh_stiffness
+
+    spm = Integration().samples_per_mesh
+    healthy = mesh_stiffness(PAIR, None, samples_per_mesh=spm)
+    spalled = mesh_stiffness(PAIR, Spall.paper(), samples_per_mesh=spm)
+    onset = spalled.angle[
+        np.flatnonzero(spalled.stiffness < healthy.stiffness * (1 - 1e-9))[0]
+    ]
+    assert_allclose(math.degrees(onset), 10.13, atol=0.2)
+    r = simulate(
+        PAIR, Spall.paper(), speed_rpm=600, duration=0.25, fs=10_000, resample=False
+    )
+    theta = np.mod(r.theta_p, 2 * math.pi)
+    drop = r.stiffness < healthy.lookup(r.theta_p) * (1 - 1e-9)
+    starts = np.flatnonzero(drop[1:] & ~drop[:-1]) + 1
+    assert starts.size >= 2  # once per revolution (2.5 revolutions recorded)
+    step_angle = 2 * math.pi * 10 * r.step  # pinion rotation in one integrator step
+    for i in starts:
+        # onset between table nodes: within one table step plus one integrator step
+        assert abs(theta[i] - onset) <= healthy.angle_step + step_angle
