@@ -33,6 +33,7 @@ import numpy as np
 from synth.geometry import contact_load_angle
 from synth.params import GearPair, Spall
 from synth.stiffness import (
+    _path_integral,
     _spall_tables,
     _tooth_tables,
     fillet_foundation_compliance,
@@ -75,6 +76,7 @@ def time_gearspall(
         warm.append(time.process_time() - t)
         _tooth_tables.cache_clear()
         _spall_tables.cache_clear()
+        _path_integral.cache_clear()
         t = time.process_time()
         mesh_stiffness(pair, spall, samples_per_mesh=spm)
         cold.append(time.process_time() - t)

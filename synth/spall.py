@@ -51,6 +51,7 @@ from synth.params import GearPair, Spall
 
 __all__ = [
     "SectionProperties",
+    "contact_length",
     "ellipsoid_centre",
     "flank_chord_angle",
     "section_centres",
@@ -247,30 +248,62 @@ def section_properties(
     area = full_area - a_r
     ybar = -s_r / area
     inertia = full_inertia - i_r - area * ybar**2
-    # contact line on the flank surface y = h_x (Eqs. 10-11)
+    contact_length = _contact_length(h, y_os, b_x, c_x, L, contact_loss_depth)
+    depth = np.where(cut, np.clip(h - (y_os - b_x), 0.0, None), 0.0)
+    depth = np.minimum(depth, 2 * h)
+    return SectionProperties(area, ybar, inertia, a_r, contact_length, depth)
+
+
+def _contact_length(
+    h: NDArray[np.float64],
+    y_os: NDArray[np.float64],
+    b_x: NDArray[np.float64],
+    c_x: NDArray[np.float64],
+    L: float,
+    contact_loss_depth: float,
+) -> NDArray[np.float64]:
+    """Contact-line length on the flank y = h_x (Eqs. 10-11, see section_properties)."""
+    safe_b = np.where(b_x > 0, b_x, 1.0)
     t = (h - y_os) / safe_b
     on_surface = (b_x > 0) & (np.abs(t) < 1.0)
     l_xs = np.where(
         on_surface, np.minimum(c_x * np.sqrt(np.clip(1 - t**2, 0, None)), L / 2), 0.0
     )
-    if contact_loss_depth > 0:
-        # the local dent depth below the flank along the face,
-        # d(z) = h - (y_os - b_x sqrt(1 - z²/c_x²)), unloads the contact line in
-        # proportion min(1, d/δ_c)
-        z = l_xs[:, None] * _GL_NODES[None, :]
-        safe_c = np.where(c_x > 0, c_x, 1.0)[:, None]
-        dent = (h - y_os)[:, None] + b_x[:, None] * np.sqrt(
-            np.clip(1 - (z / safe_c) ** 2, 0, None)
-        )
-        lost = np.sum(
-            np.clip(dent / contact_loss_depth, 0.0, 1.0) * _GL_WEIGHTS[None, :], axis=1
-        )
-        contact_length = L - l_xs * lost
-    else:
-        contact_length = L - 2.0 * l_xs
-    depth = np.where(cut, np.clip(h - (y_os - b_x), 0.0, None), 0.0)
-    depth = np.minimum(depth, 2 * h)
-    return SectionProperties(area, ybar, inertia, a_r, contact_length, depth)
+    if contact_loss_depth <= 0:
+        return L - 2.0 * l_xs
+    # the local dent depth below the flank along the face,
+    # d(z) = h - (y_os - b_x sqrt(1 - z²/c_x²)), unloads the contact line in
+    # proportion min(1, d/δ_c)
+    z = l_xs[:, None] * _GL_NODES[None, :]
+    safe_c = np.where(c_x > 0, c_x, 1.0)[:, None]
+    dent = (h - y_os)[:, None] + b_x[:, None] * np.sqrt(
+        np.clip(1 - (z / safe_c) ** 2, 0, None)
+    )
+    lost = np.sum(
+        np.clip(dent / contact_loss_depth, 0.0, 1.0) * _GL_WEIGHTS[None, :], axis=1
+    )
+    return L - l_xs * lost
+
+
+def contact_length(
+    spall: Spall,
+    x: ArrayLike,
+    half_thickness: ArrayLike,
+    face_width: float,
+    *,
+    centre: tuple[float, float],
+    contact_loss_depth: float = 0.0,
+) -> NDArray[np.float64]:
+    """Contact-line length :math:`L_e` at flank points, alone (Eq. 11).
+
+    The same as ``section_properties(...).contact_length`` without the section
+    integrals; parameters as in :func:`section_properties`.
+    """
+    xa = np.atleast_1d(np.asarray(x, dtype=np.float64))
+    h = np.atleast_1d(np.asarray(half_thickness, dtype=np.float64))
+    x_os, y_os = section_centres(spall, centre, xa, h)
+    b_x, c_x = _section_axes(spall, x_os, xa)
+    return _contact_length(h, y_os, b_x, c_x, float(face_width), contact_loss_depth)
 
 
 def flank_chord_angle(pair: GearPair, x_start: float, width: float) -> float:

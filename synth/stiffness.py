@@ -61,6 +61,7 @@ from synth.geometry import (
     trochoid_point,
 )
 from synth.params import GearGeometry, GearPair, Spall
+from synth.spall import contact_length as spall_contact_length
 from synth.spall import ellipsoid_centre, section_centres, section_properties
 
 __all__ = [
@@ -378,14 +379,14 @@ def _involute_compliances(
             j[n] = j[n] + np.where(
                 x_p > st.x[0], np.interp(xc, st.x, getattr(st.delta, k)), 0.0
             )
-        contact_length = section_properties(
+        contact_length = spall_contact_length(
             spall,
             x_p,
             y_p,
             g.face_width,
             centre=st.centre,
             contact_loss_depth=contact_loss_depth,
-        ).contact_length
+        )
     out = _beam_compliances(
         x_p - t.x_root, y_p, alpha1, *j, youngs_modulus, poisson_ratio
     )
@@ -688,21 +689,27 @@ def _mean_over_path(
     Over a revolution each of the z_p pinion teeth sweeps the whole path of
     contact once while the pinion turns 2π, i.e. the contact moves
     z_p·p_b along the line of action, so
-    mean = Σ_teeth ∫ k_pair(s) ds / (z_p p_b) (Simpson on 513 nodes per curve).
+    mean = Σ_teeth ∫ k_pair(s) ds / (z_p p_b) (Simpson on 513 nodes per curve;
+    the healthy integral is cached per pair).
     """
-    s = np.linspace(pair.contact_start, pair.contact_end, 513)
-    total = (pair.z_pinion - (spall is not None)) * simpson(
-        1.0 / pair_compliances(pair, s)["total"], x=s
-    )
+    total = (pair.z_pinion - (spall is not None)) * _path_integral(pair, None, 0.0)
     if spall is not None:
-        k_sp = (
-            1.0
-            / pair_compliances(pair, s, spall, contact_loss_depth=contact_loss_depth)[
-                "total"
-            ]
-        )
-        total += simpson(k_sp, x=s)
+        total += _path_integral(pair, spall, contact_loss_depth)
     return float(total / (pair.z_pinion * pair.base_pitch))
+
+
+@lru_cache(maxsize=256)
+def _path_integral(
+    pair: GearPair, spall: Spall | None, contact_loss_depth: float
+) -> float:
+    s = np.linspace(pair.contact_start, pair.contact_end, 513)
+    k = (
+        1.0
+        / pair_compliances(pair, s, spall, contact_loss_depth=contact_loss_depth)[
+            "total"
+        ]
+    )
+    return float(simpson(k, x=s))
 
 
 def tooth_compliance_quad(

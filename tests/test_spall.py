@@ -143,3 +143,18 @@ def test_flank_chord_angle_ends_on_the_flank():
     assert 15 < math.degrees(th) < 18  # the paper's 18 deg is close to along-flank
     s = spall_along_flank(pair, width=4e-3, length=16e-3, depth=1e-3, x_start=66e-3)
     assert s.angle == th
+
+
+def test_contact_length_alone_equals_the_section_value():
+    from synth.spall import contact_length
+
+    pair = GearPair.paper()
+    g = pair.pinion
+    for s in (Spall.paper(), Spall.paper(placement="chord"), Spall.paper(depth=1e-3)):
+        centre = ellipsoid_centre(s, float(flank_half_thickness(g, s.x_start)))
+        x = np.linspace(s.x_start - 0.5e-3, s.x_end + 0.5e-3, 301)
+        h = flank_half_thickness(g, x)
+        for delta in (0.0, 1e-6):
+            full = section_properties(s, x, h, 0.02, centre=centre, contact_loss_depth=delta)
+            alone = contact_length(s, x, h, 0.02, centre=centre, contact_loss_depth=delta)
+            assert_allclose(alone, full.contact_length, rtol=0, atol=1e-15)
