@@ -309,12 +309,16 @@ def na4_star(
     float or ndarray, shape (...)
         NA4* [-]; 3 for a Gaussian residual with the baseline variance.
     """
+    return _star(residual, "residual", 4, baseline_variance, excess)
+
+
+def _star(
+    x: ArrayLike, name: str, order: int, baseline_variance: float, excess: bool
+) -> NDArray[np.float64] | float:
+    """Moment ratio of ``order`` normalised by a healthy baseline variance."""
     v = positive_number(baseline_variance, "baseline_variance")
-    return _scalar(
-        _moment_ratio(
-            signal_array(residual, name="residual", min_len=4), 4, excess, variance=v
-        )
-    )
+    arr = signal_array(x, name=name, min_len=4)
+    return _scalar(_moment_ratio(arr, order, excess, variance=v))
 
 
 def fm4_star(
@@ -338,15 +342,7 @@ def fm4_star(
     float or ndarray, shape (...)
         FM4* [-].
     """
-    v = positive_number(baseline_variance, "baseline_variance")
-    return _scalar(
-        _moment_ratio(
-            signal_array(difference, name="difference", min_len=4),
-            4,
-            excess,
-            variance=v,
-        )
-    )
+    return _star(difference, "difference", 4, baseline_variance, excess)
 
 
 def m6a_star(
@@ -370,15 +366,7 @@ def m6a_star(
     float or ndarray, shape (...)
         M6A* [-].
     """
-    v = positive_number(baseline_variance, "baseline_variance")
-    return _scalar(
-        _moment_ratio(
-            signal_array(difference, name="difference", min_len=4),
-            6,
-            excess,
-            variance=v,
-        )
-    )
+    return _star(difference, "difference", 6, baseline_variance, excess)
 
 
 def nb4(

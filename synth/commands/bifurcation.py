@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from synth.cli import UserError
+from synth.commands._common import add_point_arguments
 from synth.commands.stiffness import parse_spall
 from synth.nonlinear import plot_bifurcation, plot_waterfall, sweep
 from synth.params import GearPair
@@ -57,27 +58,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=20.0,
         help="b0 / 1 um held during an Omega sweep [-] (default 20)",
     )
-    parser.add_argument(
-        "--spall",
-        default="none",
-        help="none, paper or W,L,H,ANGLE_DEG,X_START (mm, deg)",
-    )
-    parser.add_argument(
-        "--transient", type=int, default=200, help="mesh periods discarded"
-    )
-    parser.add_argument(
-        "--transient-seconds",
-        type=float,
-        default=None,
-        help="discarded time [s]; the transient is max(--transient mesh periods, "
-        "this) (default 0.91 s, the drive's settling)",
-    )
-    parser.add_argument(
-        "--record",
-        type=int,
-        default=1024,
-        help="mesh periods recorded (the 0-1 test needs >= 1000; default 1024)",
-    )
+    add_point_arguments(parser)
     parser.add_argument("--workers", type=int, help="processes (default: all cores)")
 
 

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 from synth.cli import UserError
+from synth.commands._common import add_point_arguments
 from synth.commands.stiffness import parse_spall
 from synth.nonlinear import plot_response_panel, run_point
 from synth.params import GearPair
@@ -25,27 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--backlash", type=float, default=20.0, help="b0 / 1 um [-] (default 20)"
     )
     parser.add_argument("--out", type=Path, required=True, help="output PNG")
-    parser.add_argument(
-        "--spall",
-        default="none",
-        help="none, paper or W,L,H,ANGLE_DEG,X_START (mm, deg)",
-    )
-    parser.add_argument(
-        "--transient", type=int, default=200, help="mesh periods discarded"
-    )
-    parser.add_argument(
-        "--transient-seconds",
-        type=float,
-        default=None,
-        help="discarded time [s]; the transient is max(--transient mesh periods, "
-        "this) (default 0.91 s, the drive's settling)",
-    )
-    parser.add_argument(
-        "--record",
-        type=int,
-        default=1024,
-        help="mesh periods recorded (the 0-1 test needs >= 1000; default 1024)",
-    )
+    add_point_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
