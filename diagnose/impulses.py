@@ -267,6 +267,38 @@ def _envelope_method(
     return f0, snr_db, n_sig, summary
 
 
+def _lag_estimate(
+    seq: NDArray[np.float64],
+    fs: float,
+    fmin: float,
+    fmax: float,
+    n_harm: int,
+    guard: float,
+    expected: float | None,
+) -> float:
+    """Fundamental [Hz] of a lag-domain sequence (cepstrum or autocorrelation).
+
+    Scores every lag in [fs/fmax, fs/fmin] by its comb of ``n_harm`` multiples,
+    picks one (:func:`_select`) and refines it; NaN when the sequence is too
+    short or nothing is chosen.
+    """
+    lag_lo, lag_hi = int(np.floor(fs / fmax)), int(np.ceil(fs / fmin))
+    if lag_hi >= seq.size - 2 or lag_lo < 2:
+        return float("nan")
+    h_eff = max(1, min(n_harm, (seq.size - 2) // lag_hi))
+    lags = np.arange(lag_lo, lag_hi + 1)
+    score = _lag_comb(seq, lags, h_eff)
+    chosen = _select(
+        lags.astype(float),
+        score,
+        guard=guard,
+        expected=None if expected is None else fs / expected,
+    )
+    if chosen is None:
+        return float("nan")
+    return fs / _refine_lag(seq, chosen, h_eff)
+
+
 def _cepstrum_method(
     x: NDArray[np.float64],
     fs: float,
@@ -292,21 +324,7 @@ def _cepstrum_method(
     full[sel] = logp
     ceps = np.fft.irfft(full, n=nperseg)
     ceps = ceps[: nperseg // 2]
-    lag_lo, lag_hi = int(np.floor(fs / fmax)), int(np.ceil(fs / fmin))
-    h_eff = max(1, min(n_harm, (ceps.size - 2) // max(lag_hi, 1)))
-    if lag_hi >= ceps.size - 2 or lag_lo < 2:
-        return float("nan")
-    lags = np.arange(lag_lo, lag_hi + 1)
-    score = _lag_comb(ceps, lags, h_eff)
-    chosen = _select(
-        lags.astype(float),
-        score,
-        guard=guard,
-        expected=None if expected is None else fs / expected,
-    )
-    if chosen is None:
-        return float("nan")
-    return fs / _refine_lag(ceps, chosen, h_eff)
+    return _lag_estimate(ceps, fs, fmin, fmax, n_harm, guard, expected)
 
 
 def _autocorrelation_method(
@@ -321,21 +339,7 @@ def _autocorrelation_method(
 ) -> float:
     max_lag_s = min((n_harm + 1) / fmin, (x.size - 1) / (2 * fs))
     _, r = envelope_autocorrelation(x, fs, band=band, squared=True, max_lag_s=max_lag_s)
-    lag_lo, lag_hi = int(np.floor(fs / fmax)), int(np.ceil(fs / fmin))
-    if lag_hi >= r.size - 2 or lag_lo < 2:
-        return float("nan")
-    h_eff = max(1, min(n_harm, (r.size - 2) // lag_hi))
-    lags = np.arange(lag_lo, lag_hi + 1)
-    score = _lag_comb(r, lags, h_eff)
-    chosen = _select(
-        lags.astype(float),
-        score,
-        guard=guard,
-        expected=None if expected is None else fs / expected,
-    )
-    if chosen is None:
-        return float("nan")
-    return fs / _refine_lag(r, chosen, h_eff)
+    return _lag_estimate(r, fs, fmin, fmax, n_harm, guard, expected)
 
 
 # --------------------------------------------------------------------------
