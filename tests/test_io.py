@@ -714,8 +714,9 @@ def test_not_gzip_data(tmp_path):
         read_recording(path)
 
 
-def test_missing_file_is_an_os_error(tmp_path):
-    with pytest.raises(FileNotFoundError):
+def test_missing_file_is_a_recording_error(tmp_path):
+    # issue 12: the library's own error (a ValueError), not FileNotFoundError
+    with pytest.raises(RecordingError, match=r"^nope\.csv: no such file \(in "):
         read_recording(tmp_path / "nope.csv")
 
 

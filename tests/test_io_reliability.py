@@ -70,18 +70,18 @@ def analyze(path: Path, capsys: pytest.CaptureFixture[str], *extra: str) -> str:
 
 def test_stray_carriage_return_in_the_header(tmp_path, capsys):
     path = write(tmp_path, "a\rb\n1\n2\n")
-    refused(path, r"^x\.csv: line 1, column 2: a carriage return \(\\r\) inside")
+    refused(path, r"^x\.csv: line 1, character 2: a carriage return \(\\r\) inside")
     assert "carriage return" in analyze(path, capsys)
 
 
 def test_stray_carriage_return_in_the_data(tmp_path, capsys):
     text = "time,ax\n0,1\n0.1,2\n0.2,3\r7\n0.3,4\n"
     path = write(tmp_path, text)
-    refused(path, r"^x\.csv: line 4, column 4: a carriage return")
+    refused(path, r"^x\.csv: line 4, character 6: a carriage return")
     # through --baseline as well
     good = write(tmp_path, "# fs: 1000\nax\n" + "1\n2\n" * 600, "good.csv")
     err = analyze(good, capsys, "--baseline", str(path))
-    assert "x.csv: line 4, column 4" in err
+    assert "x.csv: line 4, character 6" in err
 
 
 def test_crlf_line_ends_still_read(tmp_path):
@@ -92,7 +92,7 @@ def test_crlf_line_ends_still_read(tmp_path):
 
 def test_classic_mac_line_ends_are_named(tmp_path):
     path = write(tmp_path, "time,ax\r0,1\r0.5,2\r1,3\r")
-    refused(path, r"line 1, column 8: .*lines end in \\r alone")
+    refused(path, r"line 1, character 8: .*lines end in \\r alone")
 
 
 @pytest.mark.parametrize("quoted", [False, True])
@@ -100,12 +100,10 @@ def test_header_cell_over_the_csv_field_limit(tmp_path, quoted):
     cell = "x" * 200_000
     head = f'"{cell}"' if quoted else cell
     path = write(tmp_path, f"{head},ay\n1,2\n3,4\n5,6\n")
-    if quoted:
-        refused(path, r"^x\.csv: line 1: a cell of 200002 characters", fs=10)
-    else:
-        rec = read_quiet(path, fs=10)  # an odd name, but what the file says
-        assert rec.channels == (cell, "ay")
-        assert_array_equal(rec.data, [[1, 3, 5], [2, 4, 6]])
+    rec = read_quiet(path, fs=10)  # an odd name, but what the file says
+    assert rec.channels == (cell, "ay")
+    assert_array_equal(rec.data, [[1, 3, 5], [2, 4, 6]])
+    refused(path, r"^x\.csv: no time column")
 
 
 def test_long_quoted_cell_in_the_data_is_named(tmp_path):
@@ -132,7 +130,7 @@ def test_header_narrower_than_the_data_is_refused(tmp_path, capsys):
 
 
 def test_header_wider_than_the_data_is_refused(tmp_path):
-    path = write(tmp_path, "x,y,z\n1,2\n3,4\n5,6\n")
+    path = write(tmp_path, "x,y,z\n1.5,2.5\n3.5,4.5\n5.5,6.5\n")
     refused(path, r"line 1: the header has 3 names but the data rows have 2", fs=10)
 
 
@@ -154,7 +152,7 @@ def fixed_rows(n: int, fmt: str = "%.6f") -> tuple[str, np.ndarray]:
     return text, np.array([[float(fmt % v) for v in row] for row in x])
 
 
-@pytest.mark.parametrize("cut", [1, 3, 8, 12])
+@pytest.mark.parametrize("cut", [2, 4, 9, 13, 25])
 def test_last_line_cut_inside_a_number_is_dropped(tmp_path, cut):
     text, x = fixed_rows(50)
     path = write(tmp_path, "time [s],a [g],b [g]\n" + text[: len(text) - cut])
@@ -183,7 +181,7 @@ def test_complete_last_line_without_newline_is_kept(tmp_path):
 
 
 def test_cut_that_leaves_one_row_is_refused(tmp_path):
-    path = write(tmp_path, "time [s],a [g]\n0.00,1.000000\n0.01,2.0")
+    path = write(tmp_path, "time [s],a [g]\n0.00,1.000000\n0.01")
     with pytest.warns(RecordingWarning, match="truncated"):
         refused(path, r"only one data row")
 
@@ -211,7 +209,11 @@ def test_repeated_sample_rate_lines_that_disagree(tmp_path):
     ("meta", "body", "outcome"),
     [
         # an all-integer body shows no decimal mark: 10 or 10 000 cannot be told
-        ("# sample_rate_hz: 10,000", "ax\n1\n2\n", r"'10,000' is ambiguous: 10 or 10000"),
+        (
+            "# sample_rate_hz: 10,000",
+            "ax\n1\n2\n",
+            r"'10,000' is ambiguous: 10 or 10000",
+        ),
         ("# sample_rate_hz: 10.000", "ax\n1\n2\n", r"'10.000' is ambiguous"),
         ("# sample_rate_hz: 10,000", "ax\n1.5\n2.5\n", 10_000.0),
         ("# sample_rate_hz: 10,000", "ax\n1,5\n2,5\n", 10.0),
@@ -228,9 +230,21 @@ def test_repeated_sample_rate_lines_that_disagree(tmp_path):
         ("# fs: 1e308", "ax\n1\n2\n", r"'1e308' gives 1e\+308 Hz, outside 1 Hz"),
         ("# fs: 1e-308", "ax\n1\n2\n", r"outside 1 Hz \.\.\. 10 MHz"),
         ("# fs: 1e-9", "ax\n1\n2\n", r"outside 1 Hz"),
-        ("# fs: True", "ax\n1\n2\n", r"metadata 'fs': 'True' is not a number"),
-        ("# fs: 25600 Hz extra", "ax\n1\n2\n", r"'25600 Hz extra' is not a number"),
-        ("# Sample Rate (kHz): 25.6 Hz", "ax\n1\n2\n", r"the key says kHz, the value Hz"),
+        (
+            "# fs: True",
+            "ax\n1\n2\n",
+            r"metadata 'fs': cannot read a number from 'True'",
+        ),
+        (
+            "# fs: 25600 Hz extra",
+            "ax\n1\n2\n",
+            r"cannot read a number from '25600 Hz extra'",
+        ),
+        (
+            "# Sample Rate (kHz): 25.6 Hz",
+            "ax\n1\n2\n",
+            r"the key says kHz, the value Hz",
+        ),
         ("# dt: 5 ms", "ax\n1\n2\n", 200.0),
         ("# Delta_X: 1.95313e-05", "ax\n1\n2\n", 51_200.0),
         ("# Delta_X: 0.000039", "ax\n1\n2\n", r"'0\.000039' has too few digits"),
@@ -247,7 +261,7 @@ def test_sample_rate_metadata(tmp_path, meta, body, outcome):
 
 def test_coarse_interval_is_settled_by_the_time_column(tmp_path):
     t = np.arange(200) / 25_600
-    body = "".join(f"{v!r},{k % 5}\n" for k, v in enumerate(t))
+    body = "".join(f"{float(v)!r},{k % 5}\n" for k, v in enumerate(t))
     rec = read_quiet(write(tmp_path, "# Delta_X: 0.000039\ntime [s],ax\n" + body))
     assert_allclose(rec.fs, 25_600, rtol=1e-9)
 
@@ -272,7 +286,11 @@ def test_absurd_rate_from_a_time_column_is_refused(tmp_path):
 @pytest.mark.parametrize(
     ("header", "rows", "outcome"),
     [
-        ("Samples\t5000\nDelta_X\t0.001\n", 2000, r"announces 5000 samples .* 2000"),
+        (
+            "Samples\t5000\nDelta_X\t0.001\n",
+            2000,
+            r"announces 5000 samples, the file has 2000 data rows \(truncated\?\)",
+        ),
         ("Samples\t2000\t2000\t\nDelta_X\t0.001\n", 2000, 1000.0),
         ("# num_samples: 1999\n# fs: 1000\n", 2000, r"announces 1999 samples"),
     ],
@@ -317,7 +335,7 @@ def test_sample_counts_are_checks(tmp_path, header, rows, outcome):
 )
 def test_localised_time_headers(tmp_path, header):
     t = np.arange(40) / 2000
-    body = "".join(f"{v!r};{k % 7}\n" for k, v in enumerate(t))
+    body = "".join(f"{float(v)!r};{k % 7}\n" for k, v in enumerate(t))
     rec = read_quiet(write(tmp_path, f"{header};Beschleunigung [g]\n" + body))
     assert rec.channels == ("Beschleunigung",)
     assert_allclose(rec.fs, 2000, rtol=1e-9)
@@ -374,9 +392,23 @@ def test_fifo_is_refused_without_hanging(tmp_path):
         timeout=60,
         check=True,
     )
-    assert out.stdout.strip() == "pipe.csv: is a FIFO (named pipe), not a regular file; save the data to a file first"
+    assert (
+        out.stdout.strip()
+        == "pipe.csv: is a FIFO (named pipe), not a regular file; save the data to a file first"
+    )
     cli = subprocess.run(
-        [sys.executable, "-m", "synth.cli", "analyze", str(fifo), "--teeth", "27", "31", "--rpm", "600"],
+        [
+            sys.executable,
+            "-m",
+            "synth.cli",
+            "analyze",
+            str(fifo),
+            "--teeth",
+            "27",
+            "31",
+            "--rpm",
+            "600",
+        ],
         capture_output=True,
         text=True,
         timeout=60,

@@ -16,7 +16,12 @@ module                 owns
 ``text_cells``         numbers, timestamps and nulls in text cells
 ``csv_layout``         sniffing a CSV: dialect, preamble, header, unit rows
 ``csv_columns``        the time, tach and data columns of a CSV
-``csv_reader``         :func:`read_recording`: the CSV reader
+``csv_lines``          line ends, a truncated last line, file lines of rows
+``csv_reader``         the CSV reader (the reference format)
+``files``              regular files only; mapping / decompressing the bytes
+``rates``              strict parsing of rates, intervals, sample counts
+``dispatch``           :func:`read_recording`: the format from the first
+                       bytes or the suffix, then its reader
 =====================  =====================================================
 
 A reader for another format (MATLAB ``.mat``, TDMS, WAV, HDF5, UFF58) is its
@@ -28,7 +33,7 @@ The sampling rate is never guessed.
 
 from __future__ import annotations
 
-from diagnose.io.csv_reader import read_recording
+from diagnose.io.dispatch import read_recording
 from diagnose.io.recording import Recording, RecordingError, RecordingWarning
 from diagnose.io.units import STANDARD_GRAVITY
 

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from diagnose.io.rates import RateError, check_rate_range
 from diagnose.io.recording import RecordingWarning, fail
 
 __all__ = [
@@ -27,6 +28,7 @@ __all__ = [
     "JITTER_WARN",
     "check_clipping",
     "check_finite",
+    "check_fs_argument",
     "check_sampling",
     "resolve_fs",
 ]
@@ -132,9 +134,32 @@ def check_clipping(
                 )
 
 
+def check_fs_argument(fs: object) -> float | None:
+    """Return the caller's ``fs`` [Hz] as a float; ValueError unless finite and > 0.
+
+    ``True`` is not 1 Hz: booleans are refused like any non-number.
+    """
+    if fs is None:
+        return None
+    if isinstance(fs, bool) or not isinstance(
+        fs, int | float | np.floating | np.integer
+    ):
+        raise ValueError(f"fs must be a finite number > 0 Hz, got {fs!r}")
+    if not (math.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs must be a finite number > 0 Hz, got {fs!r}")
+    return float(fs)
+
+
+def _in_range(hz: float, what: str, source: str | Path) -> float:
+    try:
+        return check_rate_range(hz, what)
+    except RateError as exc:
+        fail(source, "", str(exc))
+
+
 def resolve_fs(
     fs: float | None,
-    meta_fs: tuple[float, str] | None,
+    meta_fs: tuple[float, str] | tuple[float, str, str] | None,
     fs_time: float | None,
     *,
     source: str | Path,
@@ -146,8 +171,9 @@ def resolve_fs(
     ----------
     fs : float or None
         The caller's sampling rate [Hz].
-    meta_fs : (float, str) or None
-        The metadata's rate [Hz] and the key that gave it.
+    meta_fs : (float, str) or (float, str, str) or None
+        The metadata's rate [Hz], the key that gave it and, optionally, how
+        it was settled (:func:`diagnose.io.metadata.metadata_fs`).
     fs_time : float or None
         The rate from the time stamps [Hz].
     source : str or Path
@@ -160,7 +186,8 @@ def resolve_fs(
     (float, str)
         The rate [Hz] and where it came from (``"caller"``, ``"metadata
         'fs'"``, ``"time column 'time'"``); a RecordingError if two sources
-        disagree by more than :data:`FS_TOLERANCE` or there is none.
+        disagree by more than :data:`FS_TOLERANCE`, if a rate from the file
+        lies outside 1 Hz ... 10 MHz, or if there is none.
     """
     where_time = f"time column {time_name!r}" if time_name is not None else ""
     if fs is not None:
@@ -187,9 +214,12 @@ def resolve_fs(
                 f"metadata {meta_fs[1]!r} says {meta_fs[0]:g} Hz but the {where_time} "
                 f"gives {fs_time:.6g} Hz",
             )
-        return meta_fs[0], f"metadata {meta_fs[1]!r}"
+        note = f" ({meta_fs[2]})" if len(meta_fs) > 2 else ""
+        return _in_range(meta_fs[0], f"metadata {meta_fs[1]!r}", source), (
+            f"metadata {meta_fs[1]!r}{note}"
+        )
     if fs_time is not None:
-        return fs_time, where_time
+        return _in_range(fs_time, f"the {where_time}", source), where_time
     fail(
         source,
         "",

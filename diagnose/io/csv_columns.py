@@ -9,6 +9,7 @@ gives each channel's unit from its header, a unit row or the metadata.
 from __future__ import annotations
 
 import re
+import unicodedata
 from collections.abc import Sequence
 from typing import Literal
 
@@ -21,6 +22,7 @@ from diagnose.io.text_cells import TIMESTAMP, cell_kind
 
 __all__ = [
     "is_tach_name",
+    "is_time_name",
     "pick_column",
     "select_columns",
     "stated_units",
@@ -46,7 +48,52 @@ _TIME_NAMES = {
     "t_ms": "ms",
     "time_us": "us",
     "seconds": "s",
+    # other time headers of DAQ exports (docs/recording_formats.md)
+    "abs_time": None,
+    "absolute_time": None,
+    "zeitstempel": None,
+    "relativzeit": None,
+    "absolutzeit": None,
+    "messzeit": None,
+    "horodatage": None,
+    "marca_de_tiempo": None,
+    "marca_temporale": None,
+    "tijdstempel": None,
+    "znacznik_czasu": None,
+    "časová_značka": None,
+    "tidsstämpel": None,
+    "метка_времени": None,
+    "zaman_damgası": None,
+    "时间戳": None,
+    "時間戳記": None,
+    "経過時間": None,
+    "タイムスタンプ": None,
+    "경과_시간": None,
+    "타임스탬프": None,
 }
+#: Words for "time" in the languages DAQ software ships; a header whose first
+#: word is one of them (``Zeit  1 - Standardmessrate``, ``Temps écoulé``) is
+#: the time column. English ``time`` counts as a first word only before a
+#: number (HBM catman's ``Time  1 - default sample rate``), so that a channel
+#: ``time_domain_acc`` stays data.
+_TIME_FIRST_WORDS = frozenset(
+    {
+        "zeit",
+        "temps",
+        "tiempo",
+        "tempo",
+        "tijd",
+        "czas",
+        "čas",
+        "tid",
+        "время",
+        "zaman",
+        "时间",
+        "時間",
+        "時刻",
+        "시간",
+    }
+)
 _TACH_TOKENS = frozenset(
     {"tach", "tacho", "tachometer", "keyphasor", "kph", "rpm", "speed", "opr"}
 )
@@ -54,12 +101,25 @@ _RPM_TOKENS = frozenset({"rpm", "speed"})
 
 
 def _norm_name(name: str) -> str:
-    return re.sub(r"[^0-9a-z]+", "_", name.lower()).strip("_")
+    """Normalise a name: NFKC, case-folded, non-word runs as ``_``."""
+    folded = unicodedata.normalize("NFKC", name).casefold()
+    return re.sub(r"[\W_]+", "_", folded).strip("_")
+
+
+def is_time_name(name: str) -> bool:
+    """Whether a column name (without its unit) names the time column."""
+    norm = _norm_name(name)
+    if norm in _TIME_NAMES:
+        return True
+    words = norm.split("_")
+    if words[0] in _TIME_FIRST_WORDS:
+        return True
+    return words[0] == "time" and len(words) > 1 and words[1].isdigit()
 
 
 def time_column(layout: Layout) -> tuple[Column | None, str]:
     """Find the time column and its kind: 'num', 'ts' (ISO) or 'tsz' (zoned ISO)."""
-    by_name = [c for c in layout.columns if _norm_name(c.name) in _TIME_NAMES]
+    by_name = [c for c in layout.columns if is_time_name(c.name)]
     iso = [
         c
         for c in layout.columns

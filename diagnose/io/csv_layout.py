@@ -1,22 +1,24 @@
 """The layout of a recording CSV, found from its first lines (sniffing).
 
-:func:`sniff` reads the first megabyte (decompressed) and finds the delimiter
-and decimal separator, the first data row, the metadata lines above it, the
-header and any unit rows, and the columns with their names and units. The
-result, a :class:`Layout`, tells :mod:`diagnose.io.csv_reader` what to parse.
-Line numbers are 1-based lines of the file as written.
+:func:`sniff` looks at the first megabyte (decompressed) and finds the
+delimiter and decimal separator, the first data row, the metadata lines above
+it, the header and any unit rows, and the columns with their names and units.
+The result, a :class:`Layout`, tells :mod:`diagnose.io.csv_reader` what to
+parse. Line numbers are 1-based lines of the file as written. A text line
+right above the data that reads like a header but is not as wide as the data
+rows is refused, not demoted to metadata (which would name the columns
+``ch0`` ... and analyse the time ramp as a channel).
 """
 
 from __future__ import annotations
 
-import gzip
 import re
-import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from diagnose.io.metadata import KEY_VALUE, parse_metadata_lines
+from diagnose.io.files import Body
+from diagnose.io.metadata import KEY_VALUE, MetaEntry, parse_metadata_entries
 from diagnose.io.recording import fail
 from diagnose.io.text_cells import cell_kind, is_comment, split_cells
 from diagnose.io.units import is_unit_cell, normalise_unit, split_name_unit
@@ -44,14 +46,15 @@ class Layout:
     """How a CSV file is laid out, as :func:`sniff` found it."""
 
     path: Path
-    gzipped: bool
     delimiter: str
     decimal: str
+    decimal_seen: bool  # the data rows show the decimal mark (else it is a default)
     n_cells: int  # cells per data row, trailing empty ones included
     data_line: int  # 1-based file line of the first data row
     data_offset: int  # byte offset of that line in the (decompressed) file
     columns: tuple[Column, ...]  # the used columns (not empty trailing ones)
     metadata: dict[str, str]
+    metadata_entries: tuple[MetaEntry, ...]  # every entry, with its line
     first_row: tuple[str, ...]  # cells of the first data row, for sniffing types
 
 
@@ -60,23 +63,6 @@ def where(line: int, column: Column | None = None) -> str:
     if column is None:
         return f"line {line}"
     return f"line {line}, column {column.index} {column.header or column.name!r}"
-
-
-def _is_gzip(path: Path) -> bool:
-    with open(path, "rb") as fh:
-        return fh.read(2) == b"\x1f\x8b"
-
-
-def _read_head(path: Path, gzipped: bool) -> tuple[bytes, bool]:
-    """Read the first ``_HEAD_BYTES`` (decompressed); also say if that was all."""
-    opener = gzip.open if gzipped else open
-    try:
-        with opener(path, "rb") as fh:
-            head = fh.read(_HEAD_BYTES)
-            eof = len(head) < _HEAD_BYTES or not fh.read(1)
-    except (gzip.BadGzipFile, EOFError, zlib.error) as exc:
-        fail(path, "", f"not a readable gzip file ({exc})")
-    return head, eof
 
 
 def _head_lines(head: bytes, eof: bool) -> list[tuple[int, str]]:
@@ -164,18 +150,20 @@ def _best_dialect(
     return best
 
 
-def sniff(path: Path) -> Layout:
+def sniff(path: Path, body: Body) -> Layout:
     """Find delimiter, decimal separator, metadata, header, units and data start.
+
+    ``body`` holds the file's bytes (decompressed); the first megabyte is read.
 
     Raises
     ------
     RecordingError
-        An empty or unreadable file, no numeric data rows, a row between the
-        header and the data that fits neither, or a header wider than the data.
+        An empty file, no numeric data rows, a row between the header and the
+        data that fits neither, or a header wider or narrower than the data.
     """
-    gzipped = _is_gzip(path)
-    head, eof = _read_head(path, gzipped)
-    lines = _head_lines(head, eof)
+    head = bytes(body[:_HEAD_BYTES])
+    lines = _head_lines(head, len(body) <= _HEAD_BYTES)
+    eof = len(body) <= _HEAD_BYTES
     if not any(text.strip() for _, text in lines):
         fail(path, "", "the file is empty (no header, no data rows)")
     first = next(i for i, (_, text) in enumerate(lines) if text.strip())
@@ -207,8 +195,12 @@ def sniff(path: Path) -> Layout:
     header_line, unit_rows, start = _header_and_unit_rows(
         path, lines, pre, start, shape
     )
+    if header_line is None and pre:
+        _refuse_misfit_header(path, lines, pre[-1], start, shape)
     meta_lines = [i for i in range(start) if header_line is None or i < header_line]
-    metadata = parse_metadata_lines([lines[i][1] for i in meta_lines], delimiter)
+    entries = parse_metadata_entries(
+        [(i + 1, lines[i][1]) for i in meta_lines], delimiter
+    )
     header_cells = (
         [] if header_line is None else split_cells(lines[header_line][1], delimiter)
     )
@@ -223,14 +215,15 @@ def sniff(path: Path) -> Layout:
     unit_cells = [split_cells(lines[i][1], delimiter) for i in unit_rows]
     return Layout(
         path=path,
-        gzipped=gzipped,
         delimiter=delimiter,
         decimal=decimal,
+        decimal_seen=any(decimal in c for r in samples for c in r),
         n_cells=n_cells,
         data_line=start + 1,
         data_offset=lines[start][0],
         columns=_columns(header_cells, unit_cells, shape),
-        metadata=metadata,
+        metadata={e.key: e.value for e in entries},
+        metadata_entries=tuple(entries),
         first_row=tuple(split_cells(lines[confirmed][1], delimiter)),
     )
 
@@ -258,6 +251,38 @@ def _dialect(
         fail(path, "", "no numeric data rows found (a header alone is not a recording)")
     _, delimiter, decimal, start, n_cells = best
     return delimiter, decimal, start, n_cells
+
+
+_TIME_WORD = re.compile(r"(?i)\s*(time|t|zeit|temps|tiempo|tempo|x_value)\b")
+
+
+def _refuse_misfit_header(
+    path: Path, lines: list[tuple[int, str]], i: int, start: int, shape: _RowShape
+) -> None:
+    """Refuse a header-like line above headerless data that is not as wide.
+
+    A ``key<delimiter>value`` line (two cells, no unit, not a time word) stays
+    metadata; text lines with units, a time word or three and more names are
+    a header whose width does not match the data rows.
+    """
+    text = lines[i][1]
+    if KEY_VALUE.fullmatch(text.strip()) and ": " in text:
+        return
+    cells = split_cells(text, shape.delimiter)
+    filled = [c.strip() for c in cells if c.strip()]
+    kinds = {cell_kind(c, shape.decimal) for c in filled}
+    if len(filled) < 2 or "num" in kinds or "ts" in kinds or shape.fits(cells):
+        return
+    if len(filled) == 2 and not any(
+        split_name_unit(c)[1] is not None or _TIME_WORD.match(c) for c in filled
+    ):
+        return  # 'Date,2019/05/07': metadata
+    fail(
+        path,
+        f"line {i + 1}",
+        f"the header has {len(filled)} names but the data rows have "
+        f"{shape.width} cells (line {start + 1}); fix the header or the rows",
+    )
 
 
 @dataclass(frozen=True, slots=True)

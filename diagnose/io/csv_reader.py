@@ -19,15 +19,13 @@ never guessed.
 
 from __future__ import annotations
 
-import csv
-import gzip
+import io
 import math
 import re
 import warnings
-import zlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import IO, Literal, NoReturn
+from typing import Literal, NoReturn
 
 import numpy as np
 import pyarrow as pa
@@ -38,6 +36,7 @@ from diagnose.io.checks import (
     JITTER_WARN,
     check_clipping,
     check_finite,
+    check_fs_argument,
     check_sampling,
     resolve_fs,
 )
@@ -50,12 +49,19 @@ from diagnose.io.csv_columns import (
     unique_names,
 )
 from diagnose.io.csv_layout import Column, Layout, sniff, where
-from diagnose.io.metadata import metadata_fs, metadata_sensitivity
+from diagnose.io.csv_lines import LineIndex, check_line_ends, cut_last_line
+from diagnose.io.files import Body, load_bytes
+from diagnose.io.metadata import (
+    metadata_counts,
+    metadata_fs,
+    metadata_sensitivity,
+    stated_decimal,
+)
 from diagnose.io.recording import Recording, RecordingWarning, fail
-from diagnose.io.text_cells import NULLS, NUMBER, SPECIALS, TIMESTAMP
+from diagnose.io.text_cells import NULLS, NUMBER, SPECIALS, TIMESTAMP, split_cells
 from diagnose.io.units import TIME_SCALE, convert_units, target_units
 
-__all__ = ["read_recording"]
+__all__ = ["read_csv_recording"]
 
 _EPOCH_MS_MIN = 1e11  # unitless times above this look like epoch milliseconds [s]
 # A unitless time column is read as seconds only if its mean step lies in
@@ -64,7 +70,7 @@ _UNITLESS_STEP_MIN_S = 1e-7
 _UNITLESS_STEP_MAX_S = 1.0
 
 
-def read_recording(
+def read_csv_recording(
     path: str | Path,
     *,
     fs: float | None = None,
@@ -140,33 +146,70 @@ def read_recording(
     >>> with tempfile.TemporaryDirectory() as tmp:
     ...     path = pathlib.Path(tmp) / "rec.csv"
     ...     _ = path.write_text("# sample_rate_hz: 1000\nax [g]\n0.5\n-0.25\n")
-    ...     rec = read_recording(path, units="m/s^2")
+    ...     rec = read_csv_recording(path, units="m/s^2")
     >>> rec.fs, rec.channels, rec.units, rec.data.tolist()
     (1000.0, ('ax',), ('m/s^2',), [[4.903325, -2.4516625]])
     """
     path = Path(path)
-    if fs is not None and not (
-        isinstance(fs, int | float | np.floating | np.integer)
-        and math.isfinite(fs)
-        and fs > 0
-    ):
-        raise ValueError(f"fs must be a finite number > 0 Hz, got {fs!r}")
-    layout = sniff(path)
-    lines = _Lines(layout)
+    fs = check_fs_argument(fs)
+    with load_bytes(path) as body:
+        check_line_ends(path, body)
+        layout = sniff(path, body)
+        return _read(layout, body, fs, channels, tach, units)
+
+
+def _read(
+    layout: Layout,
+    body: Body,
+    fs: float | None,
+    channels: str | int | Sequence[str | int] | None,
+    tach: str | int | None,
+    units: str | Sequence[str] | Mapping[str, str] | None,
+) -> Recording:
+    """Parse and check the data rows of a sniffed CSV; build the Recording."""
+    path = layout.path
+    lines = LineIndex(body, layout.data_offset, layout.data_line)
     time, time_kind = time_column(layout)
     wanted, tach_col = select_columns(layout, time, channels, tach)
     names = unique_names(wanted)
     targets = target_units(units, names)  # bad arguments fail before the parse
-    meta_fs = metadata_fs(layout.metadata, decimal=layout.decimal, source=path)
+    seen = layout.decimal_seen or layout.delimiter == ","
+    meta_fs = metadata_fs(
+        layout.metadata_entries,
+        decimal=stated_decimal(layout.metadata_entries)
+        or (layout.decimal if seen else None),
+        source=path,
+        allow_coarse=time is not None or fs is not None,
+    )
 
     include = [c for c in (time, *wanted, tach_col) if c is not None]
-    table = _parse_body(layout, include, time, time_kind)
+    end = cut_last_line(
+        path,
+        body,
+        data_offset=layout.data_offset,
+        delimiter=layout.delimiter,
+        decimal=layout.decimal,
+        columns=[c.index for c in include],
+        data_line=layout.data_line,
+    )
+    table = _parse_body(layout, body, end, include, time, time_kind)
     if table.num_rows < 2:
         fail(
             layout.path,
             where(layout.data_line),
-            "only one data row; a recording needs at least 2 samples",
+            "only one data row; a recording needs at least 2 samples"
+            if table.num_rows
+            else "no data rows",
         )
+    for count, entry in metadata_counts(layout.metadata_entries):
+        if count != table.num_rows:
+            fail(
+                path,
+                entry.where,
+                f"metadata {entry.key!r} announces {count} samples, the file has "
+                f"{table.num_rows} data rows"
+                + (" (truncated?)" if count > table.num_rows else ""),
+            )
     fs_time, jitter = _time_base(layout, table, time, time_kind, lines)
     rate, fs_source = resolve_fs(
         fs,
@@ -197,7 +240,7 @@ def _time_base(
     table: pa.Table,
     time: Column | None,
     time_kind: str,
-    lines: _Lines,
+    lines: LineIndex,
 ) -> tuple[float | None, float | None]:
     """Return fs [Hz] and the jitter [-] of the time column (None without one)."""
     if time is None:
@@ -227,7 +270,7 @@ def _channels(
     names: Sequence[str],
     targets: Sequence[str | None],
     time: Column | None,
-    lines: _Lines,
+    lines: LineIndex,
 ) -> tuple[NDArray[np.float64], tuple[str, ...]]:
     """Return the data channels, checked, in the target units, and those units."""
     data = np.empty((len(wanted), table.num_rows), dtype=np.float64)
@@ -250,7 +293,7 @@ def _channels(
 
 
 def _tach(
-    layout: Layout, table: pa.Table, tach_col: Column | None, lines: _Lines
+    layout: Layout, table: pa.Table, tach_col: Column | None, lines: LineIndex
 ) -> tuple[NDArray[np.float64] | None, Literal["pulse", "rpm"] | None]:
     """Return the tach and its kind; an rpm channel in Hz or rad/s becomes rev/min."""
     if tach_col is None:
@@ -269,26 +312,13 @@ def _tach(
     return tach_data, kind
 
 
-def _open_body(layout: Layout) -> pa.NativeFile:
-    if layout.gzipped:
-        stream = pa.input_stream(str(layout.path), compression="gzip")
-        stream.read(layout.data_offset)
-        return stream
-    mapped = pa.memory_map(str(layout.path))
-    mapped.seek(layout.data_offset)
-    return mapped
-
-
-def _open_text(layout: Layout) -> IO[str]:
-    if layout.gzipped:
-        return gzip.open(
-            layout.path, "rt", encoding="utf-8", errors="replace", newline=""
-        )
-    return open(layout.path, encoding="utf-8", errors="replace", newline="")
-
-
 def _parse_body(
-    layout: Layout, include: Sequence[Column], time: Column | None, time_kind: str
+    layout: Layout,
+    body: Body,
+    end: int,
+    include: Sequence[Column],
+    time: Column | None,
+    time_kind: str,
 ) -> pa.Table:
     """Parse the ``include`` columns of the data rows with pyarrow (c<index> names)."""
     types: dict[str, pa.DataType] = {}
@@ -299,8 +329,11 @@ def _parse_body(
             )
         else:
             types[f"c{c.index}"] = pa.float64()
+    rows = pa.py_buffer(body)
     try:
-        with _open_body(layout) as source:
+        with pa.BufferReader(
+            rows.slice(layout.data_offset, end - layout.data_offset)
+        ) as source:
             return pa_csv.read_csv(
                 source,
                 read_options=pa_csv.ReadOptions(
@@ -313,12 +346,15 @@ def _parse_body(
                     decimal_point=layout.decimal,
                 ),
             )
-    except (pa.ArrowInvalid, OSError, EOFError, zlib.error) as exc:
-        _name_the_bad_line(layout, include, time, time_kind, exc)
+    except (pa.ArrowException, OSError) as exc:
+        del rows
+        _name_the_bad_line(layout, body, end, include, time, time_kind, exc)
 
 
 def _name_the_bad_line(
     layout: Layout,
+    body: Body,
+    end: int,
     include: Sequence[Column],
     time: Column | None,
     time_kind: str,
@@ -331,14 +367,12 @@ def _name_the_bad_line(
     m = re.search(r"column #(\d+)", message)
     check = [c for c in include if m is None or c.index == int(m[1])]
     number = NUMBER[layout.decimal]
-    with _open_text(layout) as fh:
-        for _ in range(layout.data_line - 1):
-            fh.readline()
-        reader = csv.reader(fh, delimiter=layout.delimiter)
-        for cells in reader:
+    raw = io.BytesIO(body[layout.data_offset : end])
+    with io.TextIOWrapper(raw, encoding="utf-8", errors="replace", newline="") as fh:
+        for line, text in enumerate(fh, layout.data_line):
+            cells = split_cells(text.rstrip("\r\n"), layout.delimiter)
             if not cells:
                 continue
-            line = layout.data_line - 1 + reader.line_num
             if len(cells) != layout.n_cells:
                 fail(
                     layout.path,
@@ -375,26 +409,6 @@ def _name_the_bad_line(
     )
 
 
-class _Lines:
-    """Map data rows (0-based, as parsed) to 1-based file lines, on demand."""
-
-    def __init__(self, layout: Layout) -> None:
-        self._layout = layout
-        self._rows: NDArray[np.intp] | None = None
-
-    def __call__(self, row: int) -> int:
-        if self._rows is None:
-            with _open_body(self._layout) as source:
-                body = np.frombuffer(source.read(), dtype=np.uint8)
-            newline = np.flatnonzero(body == 10)
-            starts = np.concatenate(([0], newline + 1))
-            ends = np.concatenate((newline, [body.size]))
-            length = ends - starts
-            cr_only = (length == 1) & (body[np.minimum(starts, body.size - 1)] == 13)
-            self._rows = np.flatnonzero((length > 0) & ~cr_only)
-        return self._layout.data_line + int(self._rows[row])
-
-
 def _column_array(table: pa.Table, column: Column) -> NDArray[np.float64]:
     out: NDArray[np.float64] = np.empty(table.num_rows, dtype=np.float64)
     _fill(out, table.column(f"c{column.index}"))
@@ -410,7 +424,7 @@ def _fill(out: NDArray[np.float64], chunked: pa.ChunkedArray) -> None:
 
 
 def _time_seconds(
-    layout: Layout, table: pa.Table, time: Column, time_kind: str, lines: _Lines
+    layout: Layout, table: pa.Table, time: Column, time_kind: str, lines: LineIndex
 ) -> NDArray[np.float64]:
     """Time stamps [s]; ISO ones from the first, numeric ones as written."""
     chunked = table.column(f"c{time.index}")

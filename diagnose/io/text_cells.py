@@ -54,8 +54,47 @@ def is_comment(text: str) -> bool:
 
 
 def split_cells(text: str, delimiter: str) -> list[str]:
-    """Split one line into cells, honouring quotes (:mod:`csv` rules)."""
-    return next(csv.reader([text], delimiter=delimiter))
+    """Split one line into cells, honouring quotes (:mod:`csv` rules).
+
+    Never raises: a cell over the :mod:`csv` field limit (131 072 characters)
+    is split by :func:`_split_quoted`, the same rules in Python.
+    """
+    if '"' not in text:
+        return text.split(delimiter) if text else []
+    try:
+        return next(csv.reader([text], delimiter=delimiter))
+    except csv.Error:
+        return _split_quoted(text, delimiter)
+
+
+def _split_quoted(text: str, delimiter: str) -> list[str]:
+    """Split a line with quoted cells (``""`` is a quote inside one)."""
+    cells: list[str] = []
+    i, n = 0, len(text)
+    while True:
+        head = ""
+        if i < n and text[i] == '"':
+            parts, j = [], i + 1
+            while True:
+                k = text.find('"', j)
+                if k < 0:
+                    parts.append(text[j:])
+                    i = n
+                    break
+                if text.startswith('""', k):
+                    parts.append(text[j : k + 1])
+                    j = k + 2
+                    continue
+                parts.append(text[j:k])
+                i = k + 1
+                break
+            head = "".join(parts)
+        end = text.find(delimiter, i)
+        end = n if end < 0 else end
+        cells.append(head + text[i:end])
+        if end >= n:
+            return cells
+        i = end + len(delimiter)
 
 
 def cell_kind(cell: str, decimal: str) -> str:
