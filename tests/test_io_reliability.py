@@ -431,3 +431,13 @@ def test_utf16_export_reads(tmp_path):
     rec = read_quiet(path)
     assert rec.units == ("m/s^2",) and rec.fs == 2
     assert_array_equal(rec.data, [[1.5, 2.5, 3.5]])
+
+
+def test_time_ramp_under_a_damaged_header_is_named(tmp_path):
+    # 'time' with a flipped byte is no time word: the ramp would be analysed
+    # as a channel; the reader says what it looks like
+    body = "".join(f"{k / 10!r},{(7 * k) % 5}\n" for k in range(50))
+    path = write(tmp_path, "# sample_rate_hz: 10\nt1me [s],a [g]\n" + body)
+    with pytest.warns(RecordingWarning, match=r"'t1me' rises by 1/fs every sample"):
+        rec = read_recording(path)
+    assert rec.channels == ("t1me", "a")

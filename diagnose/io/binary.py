@@ -27,7 +27,12 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from diagnose.io.checks import FS_TOLERANCE, check_clipping, check_finite
+from diagnose.io.checks import (
+    FS_TOLERANCE,
+    check_clipping,
+    check_finite,
+    check_time_like,
+)
 from diagnose.io.metadata import metadata_sensitivity
 from diagnose.io.rates import RateError, check_rate_range
 from diagnose.io.recording import Recording, RecordingError, RecordingWarning, fail
@@ -252,6 +257,7 @@ def assemble(
                 stacklevel=4,
             )
     check_clipping(data, source=path, cell=cell, stacklevel=4)
+    check_time_like(data, rate, names=names, source=path, stacklevel=4)
     tach_data, kind = _tach(path, tach_sig)
     return Recording(
         data=data,

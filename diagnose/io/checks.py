@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +30,7 @@ __all__ = [
     "check_finite",
     "check_fs_argument",
     "check_sampling",
+    "check_time_like",
     "resolve_fs",
 ]
 
@@ -39,6 +40,8 @@ FS_TOLERANCE = 0.01
 JITTER_WARN = 0.01
 _NONUNIFORM = 0.5  # max |dt_i - mean dt| / mean dt above which we refuse [-]
 _CLIP_MIN_RUN = 4  # consecutive samples at the max/min that count as clipping
+_RAMP_MIN_SAMPLES = 32  # shorter channels are not judged as time ramps
+_TIME_STEPS = (("s", 1.0),)  # ms counts look like sample counters at 1 kHz
 
 
 def check_finite(
@@ -132,6 +135,49 @@ def check_clipping(
                     RecordingWarning,
                     stacklevel=stacklevel + 1,
                 )
+
+
+def check_time_like(
+    data: NDArray[np.float64],
+    fs: float,
+    *,
+    names: Sequence[str],
+    source: str | Path,
+    stacklevel: int = 2,
+) -> None:
+    """Warn about a data channel that is a time ramp: it rises by 1/fs per sample.
+
+    A time column the reader did not recognise (a damaged or unusual header)
+    would otherwise be analysed as a signal. The test is O(1) for real
+    signals: only a channel whose ends already look like a ramp is diffed.
+    """
+    n = data.shape[1]
+    if n < _RAMP_MIN_SAMPLES:
+        return
+    for k in range(data.shape[0]):
+        x = data[k]
+        step = (x[-1] - x[0]) / (n - 1)
+        if not (step > 0 and x[1] - x[0] > 0 and x[-1] - x[-2] > 0):
+            continue
+        if (
+            abs((x[1] - x[0]) / step - 1.0) > 1e-3
+            or abs((x[-1] - x[-2]) / step - 1) > 1e-3
+        ):
+            continue
+        unit = next(
+            (u for u, per_s in _TIME_STEPS if abs(step * fs / per_s - 1.0) < 1e-3), None
+        )
+        if unit is None:
+            continue  # a ramp, but not at this fs (a sample counter, a sweep)
+        d = np.diff(x)
+        if np.all(np.abs(d / step - 1.0) < 1e-3):
+            warnings.warn(
+                f"{Path(source).name}: channel {names[k]!r} rises by 1/fs every "
+                f"sample (in {unit}): is it a time column? name it like "
+                f"'time [{unit}]'",
+                RecordingWarning,
+                stacklevel=stacklevel + 1,
+            )
 
 
 def check_fs_argument(fs: object) -> float | None:

@@ -38,6 +38,7 @@ from diagnose.io.checks import (
     check_finite,
     check_fs_argument,
     check_sampling,
+    check_time_like,
     resolve_fs,
 )
 from diagnose.io.csv_columns import (
@@ -219,6 +220,7 @@ def _read(
         time_name=None if time is None else (time.header or time.name),
     )
     data, out_units = _channels(layout, table, wanted, names, targets, time, lines)
+    check_time_like(data, rate, names=names, source=path, stacklevel=3)
     tach_data, kind = _tach(layout, table, tach_col, lines)
     return Recording(
         data=data,
