@@ -274,7 +274,10 @@ def _refuse_misfit_header(
     if len(filled) < 2 or "num" in kinds or "ts" in kinds or shape.fits(cells):
         return
     if len(filled) == 2 and not any(
-        split_name_unit(c)[1] is not None or _TIME_WORD.match(c) for c in filled
+        split_name_unit(c)[1] is not None
+        or _TIME_WORD.match(c)
+        or c.lower() == "comment"  # LabVIEW's header ends in 'Comment'
+        for c in filled
     ):
         return  # 'Date,2019/05/07': metadata
     fail(
@@ -297,12 +300,8 @@ class _RowShape:
     def fits(self, cells: list[str]) -> bool:
         """Whether a row of cells is as wide as the data rows."""
         filled = cells[: _last_filled(cells)]
-        if (
-            filled
-            and filled[-1].strip().lower() == "comment"
-            and len(filled) > self.width
-        ):
-            filled = filled[:-1]  # LabVIEW's trailing 'Comment' column
+        if filled and filled[-1].strip().lower() == "comment":
+            return len(filled) - 1 == self.width  # LabVIEW's trailing 'Comment'
         return len(cells) == self.n_cells or len(filled) == self.width
 
     def header_like(self, text: str) -> bool:

@@ -200,10 +200,11 @@ class LineIndex:
             body = np.frombuffer(self._body, dtype=np.uint8, offset=self._offset)
             newline = np.flatnonzero(body == 10)
             starts = np.concatenate(([0], newline + 1))
+            # a row has a byte other than space, tab, CR: blank lines are not rows
+            filled = ~np.isin(body, (9, 10, 13, 32))
+            count = np.concatenate(([0], np.cumsum(filled)))
             ends = np.concatenate((newline, [body.size]))
-            length = ends - starts
-            cr_only = (length == 1) & (body[np.minimum(starts, body.size - 1)] == 13)
-            self._rows = np.flatnonzero((length > 0) & ~cr_only)
+            self._rows = np.flatnonzero(count[ends] - count[starts] > 0)
             self._body = b""  # the index no longer needs the bytes
         if row >= self._rows.size:
             return (

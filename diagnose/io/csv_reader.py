@@ -331,26 +331,46 @@ def _parse_body(
             )
         else:
             types[f"c{c.index}"] = pa.float64()
-    rows = pa.py_buffer(body)
+    rows = pa.py_buffer(body).slice(layout.data_offset, end - layout.data_offset)
     try:
-        with pa.BufferReader(
-            rows.slice(layout.data_offset, end - layout.data_offset)
-        ) as source:
-            return pa_csv.read_csv(
-                source,
-                read_options=pa_csv.ReadOptions(
-                    column_names=[f"c{j}" for j in range(layout.n_cells)]
-                ),
-                parse_options=pa_csv.ParseOptions(delimiter=layout.delimiter),
-                convert_options=pa_csv.ConvertOptions(
-                    column_types=types,
-                    include_columns=list(types),
-                    decimal_point=layout.decimal,
-                ),
-            )
+        return _arrow_csv(rows, layout, types)
     except (pa.ArrowException, OSError) as exc:
-        del rows
-        _name_the_bad_line(layout, body, end, include, time, time_kind, exc)
+        first = exc
+    del rows
+    cleaned = _without_blank_lines(body[layout.data_offset : end])
+    if cleaned is not None:  # lines of spaces only: blank lines, not rows
+        try:
+            return _arrow_csv(pa.py_buffer(cleaned), layout, types)
+        except (pa.ArrowException, OSError) as exc:
+            first = exc
+    _name_the_bad_line(layout, body, end, include, time, time_kind, first)
+
+
+def _arrow_csv(
+    rows: pa.Buffer, layout: Layout, types: dict[str, pa.DataType]
+) -> pa.Table:
+    with pa.BufferReader(rows) as source:
+        return pa_csv.read_csv(
+            source,
+            read_options=pa_csv.ReadOptions(
+                column_names=[f"c{j}" for j in range(layout.n_cells)]
+            ),
+            parse_options=pa_csv.ParseOptions(delimiter=layout.delimiter),
+            convert_options=pa_csv.ConvertOptions(
+                column_types=types,
+                include_columns=list(types),
+                decimal_point=layout.decimal,
+            ),
+        )
+
+
+_BLANK_LINE = re.compile(rb"(?m)^[ \t]+\r?$\n?")
+
+
+def _without_blank_lines(rows: bytes) -> bytes | None:
+    """Drop lines of spaces and tabs from the rows; None if there are none."""
+    cleaned, n = _BLANK_LINE.subn(b"", rows)
+    return cleaned if n else None
 
 
 def _name_the_bad_line(
@@ -373,7 +393,7 @@ def _name_the_bad_line(
     with io.TextIOWrapper(raw, encoding="utf-8", errors="replace", newline="") as fh:
         for line, text in enumerate(fh, layout.data_line):
             cells = split_cells(text.rstrip("\r\n"), layout.delimiter)
-            if not cells:
+            if not cells or not text.strip():
                 continue
             if len(cells) != layout.n_cells:
                 fail(

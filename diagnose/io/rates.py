@@ -153,6 +153,8 @@ def parse_number(text: str, decimal: str | None) -> tuple[float, float]:
     if not frac.isdigit() and frac:
         raise RateError(f"{text!r}: separators after the decimal mark {dec!r}")
     used = {c for c in whole if not c.isdigit()}
+    if used and m["exp"] is not None:
+        raise RateError(f"{text!r}: thousands separators in a number with an exponent")
     if used:
         g = next(iter(used))
         if len(used) > 1 or g not in groupers:

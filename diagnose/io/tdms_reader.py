@@ -47,15 +47,22 @@ class _Collect(logging.Handler):
 @contextlib.contextmanager
 def _library_log(path: Path) -> Iterator[None]:
     """Turn npTDMS's logged warnings (a truncated file) into RecordingWarnings."""
-    logger = logging.getLogger("nptdms")
-    handler, propagate = _Collect(), logger.propagate
-    logger.addHandler(handler)
-    logger.propagate = False
+    handler = _Collect()
+    loggers = [
+        lg
+        for name, lg in logging.root.manager.loggerDict.items()
+        if name.split(".")[0] == "nptdms" and isinstance(lg, logging.Logger)
+    ]  # npTDMS gives each module's logger its own console handler
+    saved = [(lg, lg.handlers[:], lg.propagate) for lg in loggers]
+    for lg in loggers:
+        lg.handlers = [handler]
+        lg.propagate = False
     try:
         yield
     finally:
-        logger.removeHandler(handler)
-        logger.propagate = propagate
+        for lg, handlers, propagate in saved:
+            lg.handlers = handlers
+            lg.propagate = propagate
     for message in dict.fromkeys(handler.messages):
         line = " ".join(message.split())
         warnings.warn(
