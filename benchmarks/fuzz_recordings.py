@@ -25,7 +25,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "helpers"))
 
-from recording_fuzz import run_fuzz  # noqa: E402
+from recording_fuzz import run_fuzz
 
 
 def main(argv: Sequence[str] | None = None) -> int:
