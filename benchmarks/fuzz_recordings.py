@@ -28,6 +28,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "helpers"
 from recording_fuzz import run_fuzz
 
 
+def _progress(index: int, result) -> None:
+    if index % 500 == 0:
+        print(
+            f"  {index} cases, {len(result.failures)} failures, {result.seconds:.0f} s",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=10_000)
@@ -44,12 +53,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             limit_s=args.limit,
             cli_every=args.cli_every,
             cli_subprocess_every=args.cli_subprocess_every,
+            progress=_progress,
         )
     print(
         f"seed {args.seed}: {result.cases} library cases, {result.cli_cases} CLI "
         f"cases in {result.seconds:.0f} s"
     )
-    print("outcomes:", ", ".join(f"{k} {v}" for k, v in sorted(result.outcomes.items())))
+    print(
+        "outcomes:", ", ".join(f"{k} {v}" for k, v in sorted(result.outcomes.items()))
+    )
     table: dict[str, dict[str, int]] = defaultdict(dict)
     for (mutation, outcome), n in result.by_mutation.items():
         table[mutation][outcome] = n

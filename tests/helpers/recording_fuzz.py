@@ -860,9 +860,10 @@ def check_cli(
         errors = [ln for ln in lines if not ln.startswith("gearspall: warning: ")]
         if status != 2 or len(errors) != 1 or lines[-1] != errors[0]:
             return "cli_bad", f"exit {status}, stderr {err[-400:]!r}"
-        if case.expect == SAME:
-            return "cli_refused", None  # the analysis may refuse the file itself
-        return "cli_refused", None
+        # the analysis itself may refuse a file the reader read (too short, ...)
+        return (
+            "cli_refused" if len(lines) == 1 else "cli_refused_after_warnings"
+        ), None
     except _Timeout:
         return "cli_timeout", f"over {limit_s:g} s"
     finally:
@@ -914,6 +915,7 @@ def run_fuzz(
     limit_s: float = 10.0,
     cli_every: int = 0,
     cli_subprocess_every: int = 0,
+    progress: Callable[[int, Fuzz], None] | None = None,
 ) -> Fuzz:
     """Run up to ``n_cases`` seeded cases within ``budget_s`` seconds.
 
@@ -925,6 +927,9 @@ def run_fuzz(
     for index in range(n_cases):
         if time.perf_counter() - start > budget_s:
             break
+        result.seconds = time.perf_counter() - start
+        if progress is not None:
+            progress(index, result)
         case = make_case(seed, index)
         outcome, failure = check_library(case, folder, limit_s)
         result.cases += 1
