@@ -14,6 +14,8 @@ HDF5 channel order and dimension scales).
 from __future__ import annotations
 
 import io
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -566,3 +568,68 @@ def test_cli_reads_a_mat_file_and_refuses_one_without_fs(tmp_path, x, capsys):
     assert cli_main(["analyze", str(bad), "--teeth", "27", "31", "--rpm", "600"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nofs.mat: no sampling rate" in err[0]
+
+
+# --------------------------------------------------------------------------
+# MAT element structure, checked before scipy's compiled reader
+
+
+def damaged_mat(tmp_path: Path, x: np.ndarray) -> tuple[Path, int]:
+    """The fuzz suite's case: the data tag of 'fs' damaged (type 2048)."""
+    path = tmp_path / "damaged.mat"
+    savemat(path, {"a": x[0], "fs": float(FS)})
+    raw = bytearray(path.read_bytes())
+    name = raw.index(b"\x01\x00\x02\x00fs\x00\x00")  # small element: int8 x 2 'fs'
+    raw[name + 8 : name + 12] = (2048).to_bytes(4, "little")
+    path.write_bytes(bytes(raw))
+    return path, name + 8
+
+
+def test_damaged_mat_tag_is_refused_not_a_crash(tmp_path, x):
+    # scipy 1.17.1's loadmat dies with a bus error / SIGSEGV on this file;
+    # run in a child so that a regression fails this test instead of pytest
+    path, offset = damaged_mat(tmp_path, x)
+    code = (
+        "import sys\nfrom diagnose import read_recording, RecordingError\n"
+        "try:\n    read_recording(sys.argv[1])\n"
+        "except RecordingError as e:\n    print(e)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0, (out.returncode, out.stderr[-500:])
+    assert out.stdout.strip() == (
+        f"damaged.mat: byte {offset}, variable 'fs': damaged MAT file: unknown data "
+        "type 2048"
+    )
+
+
+def test_mat_structure_check_accepts_scipys_test_files():
+    import scipy.io.matlab
+
+    from diagnose.io.mat_structure import check_mat5
+
+    folder = Path(scipy.io.matlab.__file__).parent / "tests" / "data"
+    files = sorted(folder.glob("*.mat"))
+    assert len(files) > 50, folder
+    checked = 0
+    for f in files:
+        with open(f, "rb") as fh:
+            try:
+                major, _ = scipy.io.matlab.matfile_version(fh)
+            except ValueError:
+                continue
+        if major != 1:
+            continue
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                scipy.io.loadmat(f)
+        except Exception:
+            continue  # files scipy itself refuses (its tests of bad input)
+        check_mat5(f, f.read_bytes())  # a valid file is never refused
+        checked += 1
+    assert checked >= 80

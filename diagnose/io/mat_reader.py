@@ -17,6 +17,8 @@ MAT files have no standard for vibration data; what is read from them:
   refused unless the caller gives fs.
 * **units**: a ``units``/``unit`` variable (one for all or one per channel).
 
+Before scipy's compiled v5 reader sees a file, its element tags are checked
+(:mod:`diagnose.io.mat_structure`): a damaged tag crashed the process.
 Traps handled: a variable stored twice (a writer reserved it full of zeros
 and appended the real one; ``loadmat`` keeps the last copy): all copies are
 read, all-zero copies are dropped with a RecordingWarning naming them, and two
@@ -29,6 +31,8 @@ from __future__ import annotations
 
 import io
 import math
+import mmap
+import os
 import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -39,6 +43,7 @@ import numpy as np
 from diagnose.io.binary import Signal, assemble, library, library_errors, rounded_rate
 from diagnose.io.checks import check_sampling
 from diagnose.io.files import regular_file
+from diagnose.io.mat_structure import check_mat5
 from diagnose.io.rates import RateError, parse_interval, parse_rate
 from diagnose.io.recording import Recording, RecordingWarning, fail
 
@@ -101,7 +106,7 @@ def read_mat_recording(
     regular_file(path)
     with library_errors(path, "MAT"), open(path, "rb") as fh:
         major, _ = matfile_version(fh)
-    variables = _read_v73(path) if major == 2 else _read_v5(path)
+    variables = _read_v73(path) if major == 2 else _read_v5(path, major)
     return _recording(path, variables, fs=fs, channels=channels, tach=tach, units=units)
 
 
@@ -123,10 +128,17 @@ def _flatten(variables: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _read_v5(path: Path) -> dict[str, Any]:
+def _read_v5(path: Path, major: int) -> dict[str, Any]:
     from scipy.io import loadmat
     from scipy.io.matlab import MatReadWarning
 
+    if major == 1:  # v5/v7: scipy's compiled reader trusts the element tags
+        with open(path, "rb") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            if size < 128:
+                fail(path, "", f"a MAT v5 header is 128 bytes, the file has {size}")
+            with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
+                check_mat5(path, data)
     with library_errors(path, "MAT"), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", MatReadWarning)
         variables = loadmat(path, simplify_cells=True)
