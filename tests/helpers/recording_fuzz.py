@@ -34,8 +34,10 @@ from __future__ import annotations
 import contextlib
 import gzip
 import io
+import json
 import math
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -805,7 +807,57 @@ def _ends_with_newline(case: Case) -> bool:
 
 
 def check_library(case: Case, folder: Path, limit_s: float) -> tuple[str, str | None]:
-    """Read one case with the library; return (outcome, failure or None)."""
+    """Read one case with the library; return (outcome, failure or None).
+
+    Binary files are read in a forked child: their readers are compiled
+    libraries (scipy's MAT reader, HDF5), and a crash there (a signal, not an
+    exception) must be counted as a failure, not end the run.
+    """
+    if case.base.binary and hasattr(os, "fork"):
+        return _in_child(lambda: _check_library(case, folder, limit_s), limit_s)
+    return _check_library(case, folder, limit_s)
+
+
+def _in_child(run: Callable[[], tuple[str, str | None]], limit_s: float):
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: judge, report one JSON line, exit at once
+        os.close(read_end)
+        code = 0
+        try:
+            outcome, failure = run()
+            os.write(write_end, json.dumps([outcome, failure]).encode())
+        except BaseException:
+            code = 3
+        finally:
+            os._exit(code)
+    os.close(write_end)
+    deadline = time.monotonic() + 3 * limit_s
+    chunks = []
+    with os.fdopen(read_end, "rb") as fh:
+        while True:
+            ready = select.select([fh], [], [], max(0.0, deadline - time.monotonic()))[
+                0
+            ]
+            if not ready:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                return "timeout", f"over {3 * limit_s:g} s (killed)"
+            chunk = os.read(fh.fileno(), 65536)
+            if not chunk:
+                break
+            chunks.append(chunk)
+    _, status = os.waitpid(pid, 0)
+    if os.WIFSIGNALED(status):
+        name = signal.Signals(os.WTERMSIG(status)).name
+        return "crash", f"the reader died of {name} (a crash in compiled code)"
+    if not chunks:
+        return "crash", f"the child exited with status {os.WEXITSTATUS(status)}"
+    outcome, failure = json.loads(b"".join(chunks))
+    return outcome, failure
+
+
+def _check_library(case: Case, folder: Path, limit_s: float) -> tuple[str, str | None]:
     path = _place(case, folder)
     caught: list[str] = []
     try:
