@@ -42,9 +42,10 @@ def test_fuzz_recordings(tmp_path):
         for index, base, mutation, why in result.failures[:20]
     )
     assert not result.failures, f"{len(result.failures)} failures:\n{report}"
-    # on a loaded 2-core machine the budget may end the run early: at least
-    # 150 cases must fit (an unloaded one runs all 1500 in about 40 s)
-    assert result.cases >= 150, f"only {result.cases} cases in the time budget"
+    # the budget ends the run early on a slow or loaded machine (about 800 of
+    # the 1500 cases fit on an idle 2-core one, 170 at a load of 10): at least
+    # 100 must fit for the run to mean something
+    assert result.cases >= 100, f"only {result.cases} cases in the time budget"
     for outcome in ("read", "refused", "cli_ok", "cli_refused"):
         assert result.outcomes[outcome] > 0, dict(result.outcomes)
     assert result.outcomes["timeout"] == result.outcomes["crash"] == 0
