@@ -42,9 +42,9 @@ def test_fuzz_recordings(tmp_path):
         for index, base, mutation, why in result.failures[:20]
     )
     assert not result.failures, f"{len(result.failures)} failures:\n{report}"
-    # the budget ends the run early on a slow or loaded machine (about 800 of
-    # the 1500 cases fit on an idle 2-core one, 170 at a load of 10): at least
-    # 100 must fit for the run to mean something
+    # the budget ends the run early on a slow or loaded machine (173 cases
+    # fitted on this 2-core machine at a load average of 10): at least 100
+    # must fit for the run to mean something
     assert result.cases >= 100, f"only {result.cases} cases in the time budget"
     for outcome in ("read", "refused", "cli_ok", "cli_refused"):
         assert result.outcomes[outcome] > 0, dict(result.outcomes)
