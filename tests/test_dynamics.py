@@ -519,6 +519,26 @@ def test_held_speed_starts_balanced_no_drive_transient():
     assert 0 < loss < 0.02 * r.input_torque
 
 
+def _mean_lag(r):
+    """Mean of u_p = θ_p − Θ_p(t) over a constant-speed record [rad]."""
+    return float(np.mean(r.theta_p - r.speed_rpm * 2 * np.pi / 60 * r.time))
+
+
+def test_spalled_and_healthy_twins_keep_the_same_mean_pinion_lag(rig):
+    # The balanced start measures the drive torque over whole pinion revolutions.
+    # Over the former window (half the 0.1 s settle: half a revolution at 600
+    # rpm) the once-per-revolution load of the spall biased the feed-forward, so
+    # the spalled twin ran 1.1 mrad behind its healthy twin (2.1 mrad at 300
+    # rpm), shifting every mesh cycle against the backlash table (finding F1 of
+    # issue 15). What is left is the twins' own difference: 16-20 µrad at 600
+    # rpm, 48 µrad at 300 rpm (three error draws).
+    assert abs(_mean_lag(rig["spall_err"]) - _mean_lag(rig["healthy_err"])) < 40e-6
+    assert abs(_mean_lag(rig["spall"]) - _mean_lag(rig["healthy"])) < 40e-6
+    kw = dict(speed_rpm=300, duration=2.0, fs=10_000)
+    slow = [simulate(PAIR, spall, **kw) for spall in (None, Spall.paper())]
+    assert abs(_mean_lag(slow[1]) - _mean_lag(slow[0])) < 100e-6
+
+
 def test_omega_sweep_resonance_is_the_2to1_superharmonic_of_the_loa_mode():
     # linear limit with the time-varying stiffness as the only excitation (no gap,
     # no friction, no TE, no roughness): the x_p amplitude over Ω ∈ [0.5, 1.3]

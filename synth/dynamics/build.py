@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import brentq
 
 from synth import _kernels as _k
 from synth.dynamics.config import Conditions
@@ -437,10 +438,15 @@ def build_model(
     )  # fmt: skip
     f_mesh_max = pair.z_pinion * grid.top_speed / (2 * math.pi)
     wm_terms = wm_term_count(c.backlash, grid.step, f_mesh_max)
-    btab = backlash_nodes(
+    window = None
+    if c.integration.balance_drive and drive.stiffness > 0:
+        window = _balance_window(par, grid, 1.0 / f_mesh_max)
+    n_tab = grid.n_steps if window is None else max(grid.n_steps, sum(window))
+    full_btab = backlash_nodes(
         c.backlash, share=tabs.share, par=par, t0=grid.t0, step=grid.step,
-        n_steps=grid.n_steps, z_pinion=pair.z_pinion, wm_terms=wm_terms,
+        n_steps=n_tab, z_pinion=pair.z_pinion, wm_terms=wm_terms,
     )  # fmt: skip
+    btab = full_btab if full_btab.shape[0] == 1 else full_btab[: 2 * grid.n_steps + 1]
     y0 = _initial_state(
         pair, par, ptab=tabs.ptab, gtab=tabs.gtab, btab=btab, t0=grid.t0,
         mean_force=drive.mean_force, table_mean=float(table.mean),
@@ -456,10 +462,8 @@ def build_model(
         backlash=c.backlash, input_torque=t_in,
         info=drive.info(tabs.friction, tabs.share),
     )  # fmt: skip
-    if c.integration.balance_drive and drive.stiffness > 0:
-        model = _balance_feed_forward(
-            model, grid.n_settle, 1.0 / f_mesh_max, drive.rigid_inertia
-        )
+    if window is not None:
+        model = _balance_feed_forward(model, *window, full_btab)
     return model
 
 
@@ -477,30 +481,63 @@ BALANCE_GAIN = 10.0
 :func:`_balance_feed_forward`)."""
 
 
+def _balance_window(
+    par: NDArray[np.float64], grid: _Grid, t_mesh: float
+) -> tuple[int, int] | None:
+    r"""Return the steps of the balanced settling: stiff-drive span, measurement.
+
+    The stiff-drive span is the whole mesh periods in half the settling span
+    (n_w steps). The drive torque is then measured over whole pinion
+    revolutions of the prescribed rotation, the fewest that last at least
+    n_w steps (n_m steps, rounded to the nearest step). The load of a pair
+    with a spall, eccentricities or pitch errors is periodic over a pinion
+    revolution, so a window of part of a revolution biases the measured mean
+    torque by a different amount in every twin of a run, and the held rotation
+    then runs with a different mean lag (1.1 mrad between Table 1's spall and
+    its healthy twin at 600 rpm with a half-revolution window; docs/physics.md
+    §7.3). None when the span is too short to balance (n_w < 16 steps).
+    """
+    per = t_mesh / grid.step
+    n_w = round(math.floor(0.5 * grid.n_settle / per) * per)
+    if n_w < 16:
+        return None
+    t_s = grid.t0 + n_w * grid.step
+
+    def turned(t: float) -> float:
+        return float(prescribed_rotation(par, t)[0] - prescribed_rotation(par, t_s)[0])
+
+    revs = max(1, math.ceil(turned(t_s + n_w * grid.step) / (2 * math.pi) - 1e-9))
+    target = 2 * math.pi * revs
+    t_hi = t_s + n_w * grid.step
+    while turned(t_hi) < target:
+        t_hi += n_w * grid.step
+    t_end = brentq(lambda t: turned(t) - target, t_s, t_hi, xtol=1e-3 * grid.step)
+    return n_w, max(n_w, round((t_end - t_s) / grid.step))
+
+
 def _balance_feed_forward(
-    model: DynamicModel, n_settle: int, t_mesh: float, j_rigid: float
+    model: DynamicModel, n_w: int, n_m: int, btab: NDArray[np.float64]
 ) -> DynamicModel:
     r"""Settle with a stiff drive, measure the mean torque, continue balanced.
 
-    The settling span (whole mesh periods of it) is integrated with the drive's
-    bandwidth × :data:`BALANCE_GAIN` (its slow mode, τ = 1/(ζ_c ω_c) = 0.11 s at
-    the defaults, then settles in 1/10 of the time). Over the last half of that
-    span the rigid-body momentum :math:`L = I_p\dot u_p + (z_p/z_g) I_g\dot u_g`
-    obeys :math:`\dot L = T_a - J\ddot\Theta_p - T_{need}(t)` exactly (the mesh
-    force cancels), so the mean torque the rotation needs is
-    :math:`\overline{T_a - J\ddot\Theta_p} - \Delta L / T_w`. That becomes the
-    feed-forward (the model-based one, the mean friction loss at the
+    The first ``n_w`` steps of the settling span (whole mesh periods, see
+    :func:`_balance_window`) are integrated with the drive's bandwidth ×
+    :data:`BALANCE_GAIN` (its slow mode, τ = 1/(ζ_c ω_c) = 0.11 s at the
+    defaults, then settles in 1/10 of the time). From that state the nominal
+    drive runs ``n_m`` steps, whole pinion revolutions, over which the
+    rigid-body momentum :math:`L = I_p\dot u_p + (z_p/z_g) I_g\dot u_g`
+    obeys :math:`\dot L = T_a - J\ddot\Theta_p - T_{need}(t)` exactly (the
+    mesh force cancels), so the mean torque the rotation needs is
+    :math:`\overline{T_a - J\ddot\Theta_p} - \Delta L / T_w`. That becomes
+    the feed-forward (the model-based one, the mean friction loss at the
     self-consistent mean force, misses the correlation of the mesh-force
-    fluctuation with the friction arms), the state at the end of the span, less
-    the stiff drive's small static offset, is the initial state and the run
-    continues from there with the nominal drive: no controller offset and no
-    slow transient. The integrated steps are the same as without it.
+    fluctuation with the friction arms), the stiff-drive state after ``n_w``
+    steps, less the stiff drive's small static offset, is the initial state
+    and the run continues from there with the nominal drive: no controller
+    offset and no slow transient. ``btab`` is the backlash at the half steps
+    over at least ``n_w + n_m`` steps (the model's own may be shorter).
     """
     p = model.par
-    per = t_mesh / model.step
-    n_w = round(math.floor(0.5 * n_settle / per) * per)
-    if n_w < 16:
-        return model
     fast = p.copy()
     fast[_k.P_KC] *= BALANCE_GAIN**2
     fast[_k.P_CC] *= BALANCE_GAIN
@@ -509,23 +546,22 @@ def _balance_feed_forward(
     # the nominal drive from that state for the same number of steps: its mean
     # torque by the momentum balance (exact whatever its transient)
     nom = p.copy()
-    btab_w = model.btab if model.btab.shape[0] == 1 else model.btab[2 * n_w :]
     seg = run_model(
         dataclasses.replace(
             model,
             par=nom,
             y0=y_w,
             t0=model.t0 + n_w * model.step,
-            n_steps=n_w,
-            btab=np.ascontiguousarray(btab_w),
+            n_steps=n_m,
+            btab=np.ascontiguousarray(btab if btab.shape[0] == 1 else btab[2 * n_w :]),
         ),
         record_from=0,
     )
     up, dup, dug = seg[:, 0], seg[:, 6], seg[:, 7]
     mom = p[_k.P_IP] * dup + p[_k.P_RATIO] * p[_k.P_IG] * dug
     td = nom[_k.P_TIN] - nom[_k.P_KC] * up - nom[_k.P_CC] * dup
-    td_mean = float((td[:-1].sum() + td[1:].sum()) * 0.5 / n_w)
-    need = td_mean - float(mom[-1] - mom[0]) / (n_w * model.step)
+    td_mean = float((td[:-1].sum() + td[1:].sum()) * 0.5 / n_m)
+    need = td_mean - float(mom[-1] - mom[0]) / (n_m * model.step)
     # the stiff drive's static offset (FF - need) / k_c': remove it (a rigid
     # rotation of both gears, δ unchanged)
     offset = (fast[_k.P_TIN] - need) / fast[_k.P_KC]
@@ -543,5 +579,7 @@ def _balance_feed_forward(
         y0=y,
         t0=model.t0 + n_w * model.step,
         n_steps=model.n_steps - n_w,
-        btab=np.ascontiguousarray(btab_w),
+        btab=np.ascontiguousarray(
+            model.btab if model.btab.shape[0] == 1 else model.btab[2 * n_w :]
+        ),
     )
