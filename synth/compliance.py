@@ -69,7 +69,7 @@ from synth.geometry import (
     trochoid_derivative,
     trochoid_point,
 )
-from synth.params import GearGeometry, GearPair, Spall
+from synth.params import GearGeometry, GearPair, Spall, check_spall_contact
 from synth.spall import contact_length as spall_contact_length
 from synth.spall import ellipsoid_centre, section_centres, section_properties
 
@@ -460,8 +460,9 @@ def pair_compliances(
     spall: Spall | None = None,
     *,
     contact_loss_depth: float = 1e-6,
+    spall_contact: str = "paper",
 ) -> dict[str, NDArray[np.float64]]:
-    """Compliance components of one tooth pair in contact at roll distances ``s``.
+    r"""Compliance components of one tooth pair in contact at roll distances ``s``.
 
     Parameters
     ----------
@@ -475,6 +476,16 @@ def pair_compliances(
     contact_loss_depth : float, default 1e-6
         Dent depth that fully unloads the contact line [m], see
         :func:`mesh_stiffness`.
+    spall_contact : {"paper", "slices"}, default "paper"
+        ``"paper"``: the shortened contact line :math:`L_e` (Eq. 11) enters
+        the Hertzian term only (Eq. 23). ``"slices"``: the face is a stack of
+        independent slices and those over the dent carry nothing, so every
+        term of the spalled pair (the section-weakened beam, the fillet
+        foundation and Hertz at the full width) is scaled by
+        :math:`L/L_e`, i.e. :math:`k_{pair} = k_{sec}\,L_e/L`
+        (docs/physics.md §3.5); where :math:`L_e = 0` the compliances are
+        infinite and the pair carries nothing. The two agree wherever the
+        contact line is whole (:math:`L_e = L`).
 
     Returns
     -------
@@ -503,12 +514,21 @@ def pair_compliances(
     gea = tooth_compliances(
         pair.gear, contact_load_angle(pair.gear, pair.line_of_action_length - s), E, nu
     )
-    out = {"hertz": 1.0 / hertzian_stiffness(E, nu, pin["contact_length"])}
+    length = pin["contact_length"]
+    if check_spall_contact(spall_contact) == "slices" and spall is not None:
+        # the loaded slices keep the full-width compliance per unit width
+        scale = np.divide(
+            pair.face_width, length, out=np.full_like(length, np.inf), where=length > 0
+        )
+        out = {"hertz": scale / hertzian_stiffness(E, nu, pair.face_width)}
+    else:
+        scale = np.ones_like(length)
+        out = {"hertz": 1.0 / hertzian_stiffness(E, nu, length)}
     for name, part in (("pinion", pin), ("gear", gea)):
         for key in ("bending", "shear", "axial", "fillet"):
-            out[f"{key}_{name}"] = part[key]
+            out[f"{key}_{name}"] = part[key] * scale
     out["total"] = sum(out.values())
-    out["contact_length"] = pin["contact_length"]
+    out["contact_length"] = length
     return out
 
 

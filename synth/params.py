@@ -36,6 +36,7 @@ from functools import lru_cache
 
 __all__ = [
     "LEWIS_FORM_FACTOR",
+    "SPALL_CONTACT_MODELS",
     "SPALL_PLACEMENTS",
     "STEEL_DENSITY",
     "TOOTH_BENDING_LIMIT",
@@ -43,6 +44,7 @@ __all__ = [
     "GearPair",
     "Spall",
     "check_number",
+    "check_spall_contact",
     "involute_function",
     "max_spall_depth",
     "parse_spall",
@@ -52,6 +54,23 @@ __all__ = [
 
 SPALL_PLACEMENTS = ("flank", "chord")
 """Legal values of :attr:`Spall.placement`."""
+
+SPALL_CONTACT_MODELS = ("paper", "slices")
+"""How a spall's loss of contact enters the mesh stiffness (docs/physics.md §3.5):
+``"paper"`` (Eqs. 11, 23 of Cheng et al.: the Hertzian term only) or
+``"slices"`` (the spalled pair's whole stiffness scaled by the loaded fraction
+of the face)."""
+
+
+def check_spall_contact(value: object) -> str:
+    """Return ``value`` if it names one of :data:`SPALL_CONTACT_MODELS`, else raise."""
+    if value not in SPALL_CONTACT_MODELS:
+        raise ValueError(
+            f"spall_contact must be one of {', '.join(SPALL_CONTACT_MODELS)}, "
+            f"got {value!r}"
+        )
+    return str(value)
+
 
 STEEL_DENSITY = 7850.0
 """Density used to estimate masses and inertias when none are given [kg/m^3]."""

@@ -122,6 +122,7 @@ def mesh_stiffness(
     *,
     samples_per_mesh: int = 100,
     contact_loss_depth: float = 1e-6,
+    spall_contact: str = "paper",
 ) -> MeshStiffness:
     r"""Time-varying mesh stiffness over one pinion revolution (Eq. 18 in [1]_).
 
@@ -142,7 +143,14 @@ def mesh_stiffness(
         (the order of the Hertzian approach) unloads shallower parts in
         proportion to their depth, so the stiffness tends to the healthy one as
         the depth goes to 0; for the paper's 2 mm spall the two agree to
-        < 1e-4 (tests/test_stiffness.py).
+        < 1e-4 (tests/test_stiffness.py). With ``spall_contact="slices"`` it
+        is the mesh approach at which a slice over the dent loses contact (the
+        dynamics pass the static approach F/k_mean; docs/physics.md §3.5).
+    spall_contact : {"paper", "slices"}, default "paper"
+        How the loss of contact over the spall enters: the Hertzian term only
+        (the paper, Eqs. 11 and 23), or the spalled pair's whole stiffness
+        scaled by the loaded fraction of the face, :math:`L_e/L`
+        (:func:`synth.compliance.pair_compliances`).
 
     Returns
     -------
@@ -189,9 +197,13 @@ def mesh_stiffness(
         k_spalled = np.zeros_like(s_m)
         k_spalled[in_contact] = (
             1.0
-            / pair_compliances(pair, s_c, spall, contact_loss_depth=contact_loss_depth)[
-                "total"
-            ]
+            / pair_compliances(
+                pair,
+                s_c,
+                spall,
+                contact_loss_depth=contact_loss_depth,
+                spall_contact=spall_contact,
+            )["total"]
         )
     n = z * spm
     i = np.arange(n)
@@ -215,12 +227,16 @@ def mesh_stiffness(
         pinion_tooth=np.where(contact, tooth, -1).astype(np.int64),
         samples_per_mesh=spm,
         z_pinion=z,
-        mean=_mean_over_path(pair, spall, contact_loss_depth),
+        mean=_mean_over_path(pair, spall, contact_loss_depth, spall_contact),
     )
 
 
 def mean_mesh_stiffness(
-    pair: GearPair, spall: Spall | None = None, *, contact_loss_depth: float = 1e-6
+    pair: GearPair,
+    spall: Spall | None = None,
+    *,
+    contact_loss_depth: float = 1e-6,
+    spall_contact: str = "paper",
 ) -> float:
     r"""Mean mesh stiffness over a pinion revolution [N/m], without the table.
 
@@ -230,11 +246,14 @@ def mean_mesh_stiffness(
     """
     if spall is not None:
         check_spall_fits(pair, spall)
-    return _mean_over_path(pair, spall, contact_loss_depth)
+    return _mean_over_path(pair, spall, contact_loss_depth, spall_contact)
 
 
 def _mean_over_path(
-    pair: GearPair, spall: Spall | None, contact_loss_depth: float
+    pair: GearPair,
+    spall: Spall | None,
+    contact_loss_depth: float,
+    spall_contact: str = "paper",
 ) -> float:
     """Revolution mean of k(θ): every tooth's pair stiffness integrated over s.
 
@@ -246,20 +265,27 @@ def _mean_over_path(
     """
     total = (pair.z_pinion - (spall is not None)) * _path_integral(pair, None, 0.0)
     if spall is not None:
-        total += _path_integral(pair, spall, contact_loss_depth)
+        total += _path_integral(pair, spall, contact_loss_depth, spall_contact)
     return float(total / (pair.z_pinion * pair.base_pitch))
 
 
 @lru_cache(maxsize=256)
 def _path_integral(
-    pair: GearPair, spall: Spall | None, contact_loss_depth: float
+    pair: GearPair,
+    spall: Spall | None,
+    contact_loss_depth: float,
+    spall_contact: str = "paper",
 ) -> float:
     s = np.linspace(pair.contact_start, pair.contact_end, 513)
     k = (
         1.0
-        / pair_compliances(pair, s, spall, contact_loss_depth=contact_loss_depth)[
-            "total"
-        ]
+        / pair_compliances(
+            pair,
+            s,
+            spall,
+            contact_loss_depth=contact_loss_depth,
+            spall_contact=spall_contact,
+        )["total"]
     )
     return float(simpson(k, x=s))
 

@@ -56,9 +56,19 @@ __all__ = ["BALANCE_GAIN", "build_model"]
 
 @functools.lru_cache(maxsize=32)
 def _cached_mesh_stiffness(
-    pair: GearPair, spall: Spall | None, samples_per_mesh: int
+    pair: GearPair,
+    spall: Spall | None,
+    samples_per_mesh: int,
+    spall_contact: str = "paper",
+    contact_loss_depth: float = 1e-6,
 ) -> MeshStiffness:
-    return mesh_stiffness(pair, spall, samples_per_mesh=samples_per_mesh)
+    return mesh_stiffness(
+        pair,
+        spall,
+        samples_per_mesh=samples_per_mesh,
+        spall_contact=spall_contact,
+        contact_loss_depth=contact_loss_depth,
+    )
 
 
 def _check_table(stiffness: MeshStiffness, pair: GearPair) -> None:
@@ -77,11 +87,24 @@ def _stiffness_for(
     pair: GearPair,
     spall: Spall | None,
     stiffness: MeshStiffness | None,
-    samples_per_mesh: int,
+    conditions: Conditions,
+    input_torque: float,
 ) -> tuple[MeshStiffness, float]:
-    """Return the run's stiffness table (given, or computed) and the healthy mean."""
+    """Return the run's stiffness table (given, or computed) and the healthy mean.
+
+    With ``MeshModel(spall_contact="slices")`` a slice over the dent loses
+    contact at the static mesh approach F/k_mean = T_in/(r_bp k_mean), the
+    contact-loss depth of the table (docs/physics.md §3.5).
+    """
+    spm = conditions.integration.samples_per_mesh
     if stiffness is None:
-        stiffness = _cached_mesh_stiffness(pair, spall, samples_per_mesh)
+        if spall is not None and conditions.mesh.spall_contact == "slices":
+            approach = input_torque / (
+                pair.pinion.base_radius * mean_mesh_stiffness(pair)
+            )
+            stiffness = _cached_mesh_stiffness(pair, spall, spm, "slices", approach)
+        else:
+            stiffness = _cached_mesh_stiffness(pair, spall, spm)
     _check_table(stiffness, pair)
     k_mean = float(stiffness.mean) if spall is None else mean_mesh_stiffness(pair)
     return stiffness, k_mean
@@ -421,11 +444,9 @@ def build_model(
     """
     c = Conditions.of(conditions, records)
     _check_run(speed_rpm, duration, fs, margin)
-    table, k_mean = _stiffness_for(
-        pair, spall, stiffness, c.integration.samples_per_mesh
-    )
     w0 = speed_rpm * 2 * math.pi / 60.0
     t_in = c.load.input_torque(w0, pair)
+    table, k_mean = _stiffness_for(pair, spall, stiffness, c, t_in)
     tabs = _angle_tables(pair, c, table, w0, t_in)
     drive = _drive_for(pair, c, t_in, k_mean, tabs.moment_pinion, tabs.moment_gear)
     grid = _time_grid(

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from synth.excitation import Backlash, Friction, ManufacturingErrors, TransmissionError
-from synth.params import GearPair, check_number
+from synth.params import GearPair, check_number, check_spall_contact
 
 __all__ = [
     "B_C",
@@ -162,10 +162,22 @@ class MeshModel:
     damping_in_backlash : bool, default True
         Whether c_m δ̇ acts while the teeth are separated (|δ| ≤ b); Eq. 26 as printed
         applies it always.
+    spall_contact : {"paper", "slices"}, default "paper"
+        How a spall's loss of contact enters k(θ)
+        (:func:`synth.stiffness.mesh_stiffness`): ``"paper"``, the shortened
+        contact line in the Hertzian term only (Eqs. 11, 23; reproduces [1]_);
+        ``"slices"``, the spalled pair keeps the loaded fraction L_e/L of its
+        whole stiffness while its contact lies on the spall, L_e taken at the
+        static mesh approach F/k_mean of the run (docs/physics.md §3.5). The
+        spall enters the dynamics only through k(θ) in both.
     """
 
     constant_stiffness: bool = False
     damping_in_backlash: bool = True
+    spall_contact: str = "paper"
+
+    def __post_init__(self) -> None:
+        check_spall_contact(self.spall_contact)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
