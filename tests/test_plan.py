@@ -550,13 +550,15 @@ def test_every_registry_entry_sets_a_field_of_a_simulation_record():
         record, _, attr = p.sets.partition(".")
         assert attr in {f.name for f in fields(records[record])}, p.sets
         assert p.form in ("value", "both", "factor")
-    # by hand: the speed profile, the pitch-error pattern and the depth ratio
+    # by hand: the speed profile, the pitch-error pattern, and what the plan
+    # derives a bound field from (the depth ratio, the position on the flank)
     assert set(PARAMETERS) - bound == {
         "speed_rpm",
         "speed_profile",
         "speed_variation",
         "speed_fluctuation_frequency",
         "spall_depth_ratio",
+        "spall_x_position",
         "pitch_error",
     }
     run = next(r for r in draw_runs(Plan.default(), seed=2) if r.spalled)

@@ -88,6 +88,8 @@ def summary(ds: Dataset) -> str:
             text = ", ".join(f"{k} {int(v)}" for k, v in vc.items())
         else:
             vals = col.to_numpy(np.float64) / p.scale
+            if np.all(np.isnan(vals)):
+                continue  # not drawn in this plan (e.g. spall.x_position)
             lo, hi = np.nanmin(vals), np.nanmax(vals)
             text = _fmt(lo) if lo == hi else f"{_fmt(lo)} .. {_fmt(hi)}"
         lines.append(f"  {p.key:<{width}}  {text}")
@@ -95,14 +97,26 @@ def summary(ds: Dataset) -> str:
         ("speed_cell", "speed cells"),
         ("load_cell", "load cells"),
         ("spall_level", "spall levels"),
+        ("spall_between", "sizes between levels k, k+1"),
         ("progression", "progressions"),
     ):
+        if col not in lab:
+            continue
         on = lab[lab[col] >= 0]
         if not on.empty:
             vc = on[col].value_counts().sort_index()
             lines.append(
                 f"{what}: " + ", ".join(f"#{k}: {int(v)}" for k, v in vc.items())
             )
+    if "machine_kind" in lab:
+        kinds = lab.groupby("machine_kind")["machine_id"].nunique()
+        lines.append(
+            "machines: "
+            + ", ".join(
+                f"{int(kinds[k])} {k} ({int((lab['machine_kind'] == k).sum())} runs)"
+                for k in kinds.index
+            )
+        )
     failed = lab[lab["status"] == "failed"]
     for rid, reason in zip(
         failed["run_id"][:10], failed["failure_reason"][:10], strict=True

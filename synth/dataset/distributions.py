@@ -1,7 +1,8 @@
 """Distributions of the drawn parameters, and numbers at the plan file's edge.
 
 A plan gives each drawn parameter one of :class:`Fixed`, :class:`Uniform`,
-:class:`LogUniform` or :class:`Choice`, with values in SI units. Plan files
+:class:`LogUniform`, :class:`Choice` or :class:`Mixture` (of ranges), with
+values in SI units. Plan files
 (TOML) write the same numbers in the unit their key names (mm, deg, µm, ...):
 :func:`to_file` and :func:`from_file` convert between the two exactly, so a
 plan read back from its own file is bit-for-bit the same plan. The message
@@ -26,6 +27,7 @@ __all__ = [
     "Distribution",
     "Fixed",
     "LogUniform",
+    "Mixture",
     "Uniform",
     "did_you_mean",
     "from_file",
@@ -147,7 +149,53 @@ class Choice:
         return out
 
 
-Distribution = Fixed | Uniform | LogUniform | Choice
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Mixture:
+    """A weighted mixture of ranges (SI units), e.g. plant SNRs and a harsh tail.
+
+    Drawn by its inverse CDF, so a design stratifies it like any range:
+    ``u`` below the first cumulative weight falls in the first component, at
+    the same relative position, and so on.
+    """
+
+    components: tuple[Uniform | LogUniform, ...]
+    weights: tuple[float, ...]
+
+    def _cdf(self) -> NDArray[np.float64]:
+        w = np.asarray(self.weights, dtype=np.float64)
+        return np.cumsum(w) / np.sum(w)
+
+    def support(self) -> tuple[float, float]:
+        """Smallest and largest value that can be drawn."""
+        return (
+            min(c.low for c in self.components),
+            max(c.high for c in self.components),
+        )
+
+    def quantile(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Inverse CDF at ``u`` in [0, 1)."""
+        shape = np.shape(u)
+        u = np.atleast_1d(np.asarray(u, dtype=np.float64))
+        cdf = self._cdf()
+        k = np.minimum(np.searchsorted(cdf, u, side="right"), len(cdf) - 1)
+        lo = np.where(k > 0, cdf[np.maximum(k - 1, 0)], 0.0)
+        width = cdf[k] - lo
+        rel = np.clip((u - lo) / np.where(width > 0, width, 1.0), 0.0, 1.0)
+        out = np.empty(u.shape)
+        for i, comp in enumerate(self.components):
+            sel = k == i
+            out[sel] = comp.quantile(rel[sel])
+        return out.reshape(shape)
+
+    def to_toml(self, scale: float) -> dict[str, list[Any]]:
+        """Return the TOML form, in the plan file's unit."""
+        return {
+            "mixture": [c.to_toml(scale) for c in self.components],
+            "weights": list(self.weights),
+        }
+
+
+Distribution = Fixed | Uniform | LogUniform | Choice | Mixture
 
 
 def unscale(value: Any, scale: float) -> Any:

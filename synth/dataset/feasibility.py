@@ -88,9 +88,12 @@ def _check_spall_fit(plan: Plan) -> None:
         )
     # the widest and longest spall of each kind the plan can draw
     sizes = [(lv.width, lv.length, "spall level") for lv in plan.spall_levels]
-    if plan.progressions is not None:
-        end = plan.progressions.end
-        sizes.append((end.width, end.length, "progressions.end"))
+    for group, what in (
+        (plan.progressions, "progressions"),
+        (plan.machines, "machines"),
+    ):
+        if group is not None:
+            sizes.append((group.end.width, group.end.length, f"{what}.end"))
     if not plan.spall_levels and plan.n_runs > 0 and plan.healthy_fraction < 1.0:
         w_lo, w_hi = plan.support("spall_width")
         _, l_hi = plan.support("spall_length")
@@ -110,6 +113,16 @@ def _check_spall_fit(plan: Plan) -> None:
                 f"{what} length {l_hi / MM:.6g} mm exceeds the face width "
                 f"{pair.face_width / MM:.6g} mm"
             )
+        if "spall_x_position" in plan.parameters:
+            # placed in the room the flank leaves: it fits if the chord does
+            if w_hi * math.cos(a_lo) > x_hi - x_lo + 1e-12:
+                raise plan_error(
+                    f"{what} of width {w_hi / MM:.6g} mm at spall.angle_deg "
+                    f"{math.degrees(a_lo):.6g} spans more than the active flank "
+                    f"(x = {x_lo / MM:.5g}..{x_hi / MM:.5g} mm); narrow it or "
+                    f"raise the angle"
+                )
+            continue
         x_end = x0_hi + w_hi * math.cos(a_lo)
         if x0_lo < x_lo - 1e-12 or x_end > x_hi + 1e-12:
             raise plan_error(
@@ -124,12 +137,13 @@ def _check_spall_fit(plan: Plan) -> None:
 def _corner_sizes(plan: Plan) -> list[tuple[float, float, float, str]]:
     """(width, length, depth, what) of the extreme spall sizes of the plan."""
     out = [(lv.width, lv.length, lv.depth, "spall level") for lv in plan.spall_levels]
-    if plan.progressions is not None:
-        for s, what in (
-            (plan.progressions.start, "progressions.start"),
-            (plan.progressions.end, "progressions.end"),
-        ):
-            out.append((s.width, s.length, s.depth, what))
+    for group, name in (
+        (plan.progressions, "progressions"),
+        (plan.machines, "machines"),
+    ):
+        if group is not None:
+            for s, what in ((group.start, f"{name}.start"), (group.end, f"{name}.end")):
+                out.append((s.width, s.length, s.depth, what))
     if not plan.spall_levels and plan.n_runs > 0 and plan.healthy_fraction < 1.0:
         _, l_hi = plan.support("spall_length")  # longer only leaves less face
         for w in sorted(set(plan.support("spall_width"))):
@@ -153,11 +167,10 @@ def _check_spall_corners(plan: Plan, pair: GearPair) -> None:
     draws inside the ranges are checked again one by one in
     :func:`synth.dataset.draw.draw_runs`.
     """
-    xs = sorted(set(plan.support("spall_x_start")))
     angles = sorted(set(plan.support("spall_angle")))
     tooth = int(plan.support("spall_tooth")[1])
     for w, length, h, what in _corner_sizes(plan):
-        for x0, a in itertools.product(xs, angles):
+        for x0, a in _corner_positions(plan, pair, w, angles):
             reason = spall_refusal(
                 pair,
                 dict(
@@ -172,7 +185,23 @@ def _check_spall_corners(plan: Plan, pair: GearPair) -> None:
             if reason is not None:
                 raise plan_error(
                     f"{what} {w / MM:.6g} x {length / MM:.6g} x {h / MM:.6g} "
-                    f"mm at spall.x_start_mm {x0 / MM:.6g}, spall.angle_deg "
+                    f"mm at x_start {x0 / MM:.6g} mm, spall.angle_deg "
                     f"{math.degrees(a):.6g} (an extreme of the plan's ranges) "
                     f"cannot be simulated: {reason}; narrow the spall ranges"
                 )
+
+
+def _corner_positions(
+    plan: Plan, pair: GearPair, width: float, angles: list[float]
+) -> list[tuple[float, float]]:
+    """(x_start, angle) at the extremes of the plan's spall position ranges."""
+    if "spall_x_position" not in plan.parameters:
+        xs = sorted(set(plan.support("spall_x_start")))
+        return list(itertools.product(xs, angles))
+    x_lo, x_hi = active_flank_x(pair)
+    out = []
+    for u, a in itertools.product(
+        sorted(set(plan.support("spall_x_position"))), angles
+    ):
+        out.append((x_lo + u * (x_hi - x_lo - width * math.cos(a)), a))
+    return out

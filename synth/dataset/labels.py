@@ -16,8 +16,8 @@ from dataclasses import fields
 import numpy as np
 import pandas as pd
 
-from synth.dataset.draw import RunSpec
 from synth.dataset.plan import Plan
+from synth.dataset.runspec import RunSpec
 from synth.sensor import Channel
 
 __all__ = ["label_frame"]
@@ -45,7 +45,10 @@ def label_frame(
         healthy) and ``severity_name``, ``input_torque`` [N m],
         ``shaft_frequency_hz`` (pinion), ``gear_shaft_frequency_hz``,
         ``mesh_frequency_hz``, ``fault_frequency_hz`` (the spalled pinion's
-        rotation frequency; all at the mean speed), ``n_samples``, ``channel_names`` and
+        rotation frequency; all at the mean speed), ``n_revolutions``
+        (pinion revolutions in the record at the mean speed; the complete ones
+        between tach edges are one fewer or its floor), ``n_samples``,
+        ``channel_names`` and
         ``channel_units`` (comma-separated), ``channel_orientations`` (where
         each sensor sits and which way it points, joined by " | "),
         ``status``, ``failure_reason``.
@@ -70,6 +73,7 @@ def label_frame(
     frame["gear_shaft_frequency_hz"] = f_r / pair.gear_ratio
     frame["mesh_frequency_hz"] = f_r * pair.z_pinion
     frame["fault_frequency_hz"] = f_r
+    frame["n_revolutions"] = f_r * plan.duration
     frame["n_samples"] = plan.n_samples
     frame["channel_names"] = ",".join(c.name for c in channels)
     frame["channel_units"] = ",".join(c.unit for c in channels)

@@ -22,6 +22,7 @@ from synth.dataset.distributions import (
     Distribution,
     Fixed,
     LogUniform,
+    Mixture,
     Uniform,
     did_you_mean,
     from_file,
@@ -32,6 +33,7 @@ from synth.dataset.distributions import (
     show,
     unscale,
 )
+from synth.params import SPALL_CONTACT_MODELS
 
 __all__ = [
     "DEG",
@@ -237,6 +239,18 @@ PARAMETERS: Mapping[str, Parameter] = MappingProxyType(
                 "radius, docs/conventions.md)",
             ),
             Parameter(
+                field="spall_x_position",
+                key="spall.x_position",
+                unit="-",
+                default=math.nan,
+                low=0.0,
+                high=1.0,
+                doc="where the chord starts, as a fraction of the room the active "
+                "flank leaves for it: x_start = x_SAP + u (x_tip - x_SAP - w_s cos "
+                "theta_s), so every size fits (format 2; give x_start_mm or "
+                "x_position, not both)",
+            ),
+            Parameter(
                 field="spall_tooth",
                 sets="spall.tooth",
                 key="spall.tooth",
@@ -291,6 +305,18 @@ PARAMETERS: Mapping[str, Parameter] = MappingProxyType(
                 low=0.0,
                 high=1e-3,
                 doc="amplitude of the mesh-periodic transmission error e_a",
+            ),
+            Parameter(
+                field="spall_contact",
+                sets="mesh.spall_contact",
+                key="mesh.spall_contact",
+                unit="-",
+                default="paper",
+                choices=SPALL_CONTACT_MODELS,
+                doc="how the spall's lost contact enters the mesh stiffness: "
+                "'paper' (Hertz term only, Eqs. 11, 23) or 'slices' (the spalled "
+                "pair's stiffness times the loaded fraction of the face; "
+                "docs/physics.md 3.5; format 2)",
             ),
             Parameter(
                 field="support_stiffness_factor",
@@ -395,7 +421,7 @@ def by_key(key: str) -> Parameter | None:
     return _BY_KEY.get(key)
 
 
-_DIST_KEYS = ("fixed", "uniform", "log_uniform", "choice")
+_DIST_KEYS = ("fixed", "uniform", "log_uniform", "choice", "mixture")
 
 
 def _parse_distribution(p: Parameter, spec: Any) -> Distribution:
@@ -430,10 +456,12 @@ def _parse_distribution(p: Parameter, spec: Any) -> Distribution:
         )
     kind = kinds[0]
     arg = spec[kind]
-    if "weights" in spec and kind != "choice":
-        raise plan_error(f"{p.key}: weights only go with choice")
+    if "weights" in spec and kind not in ("choice", "mixture"):
+        raise plan_error(f"{p.key}: weights only go with choice or mixture")
     if kind == "fixed":
         return _parse_distribution(p, arg)
+    if kind == "mixture":
+        return _parse_mixture(p, arg, spec.get("weights"))
     if kind == "choice":
         if not isinstance(arg, list) or not arg:
             raise plan_error(f"{p.key}.choice must be a non-empty array, got {arg!r}")
@@ -459,6 +487,26 @@ def _parse_distribution(p: Parameter, spec: Any) -> Distribution:
     return (
         Uniform(low=lo, high=hi) if kind == "uniform" else LogUniform(low=lo, high=hi)
     )
+
+
+def _parse_mixture(p: Parameter, arg: Any, weights: Any) -> Mixture:
+    """``{mixture = [{uniform = [a, b]}, ...], weights = [...]}`` (format 2)."""
+    shape = f"{p.key}.mixture must be an array of ranges ({{uniform = [lo, hi]}})"
+    if p.choices is not None or p.integer:
+        raise plan_error(f"{p.key} takes fixed or choice, not a mixture")
+    if not isinstance(arg, list) or len(arg) < 2:
+        raise plan_error(f"{shape} with at least two, got {arg!r}")
+    parts = []
+    for c in arg:
+        d = _parse_distribution(p, c) if isinstance(c, Mapping) else None
+        if not isinstance(d, Uniform | LogUniform):
+            raise plan_error(f"{shape}, got {c!r}")
+        parts.append(d)
+    if weights is None:
+        weights = [1.0] * len(parts)
+    if not isinstance(weights, list) or not all(is_number(w) for w in weights):
+        raise plan_error(f"{p.key}.weights must be an array of numbers")
+    return Mixture(components=tuple(parts), weights=tuple(float(w) for w in weights))
 
 
 def _check_value(p: Parameter, v: Any, *, where: str | None = None) -> None:
@@ -522,8 +570,23 @@ def _check_distribution(p: Parameter, dist: Any) -> None:
             raise plan_error(
                 f"{p.key}: weights must be one number >= 0 per value, not all 0"
             )
+    elif isinstance(dist, Mixture):
+        if len(dist.components) < 2:
+            raise plan_error(f"{p.key}: a mixture needs at least two ranges")
+        for c in dist.components:
+            if not isinstance(c, Uniform | LogUniform):
+                raise plan_error(f"{p.key}: a mixture is made of ranges")
+            _check_distribution(p, c)
+        if (
+            len(dist.weights) != len(dist.components)
+            or any(not (is_number(w) and w >= 0) for w in dist.weights)
+            or sum(dist.weights) <= 0
+        ):
+            raise plan_error(
+                f"{p.key}: mixture weights must be one number >= 0 per range, not all 0"
+            )
     else:
         raise plan_error(
-            f"{p.key}: expected Fixed, Uniform, LogUniform or Choice, got "
+            f"{p.key}: expected Fixed, Uniform, LogUniform, Choice or Mixture, got "
             f"{type(dist).__name__}"
         )

@@ -3,9 +3,13 @@
 A :class:`Plan` says what varies between the simulation runs of a dataset:
 a distribution per drawn parameter (:data:`~synth.dataset.parameters.PARAMETERS`),
 a space-filling design, discrete cells (a speed x load grid, a set of spall
-sizes) that an evaluation can hold out whole, and *progressions* (one gear
-pair recorded repeatedly while its spall grows). :func:`~synth.dataset.draw.draw_runs`
-turns it into runs.
+sizes, with continuous sizes between them) that an evaluation can hold out
+whole, *progressions* (one gear pair recorded repeatedly while its spall
+grows), *monitored machines* (one gear pair recorded healthy at many
+conditions, then while its spall grows) and severity classes whose balance
+is checked. :func:`~synth.dataset.draw.draw_runs` turns it into runs. The
+format is described in ``docs/plan_format.md``; the bundled plans
+(:data:`BUNDLED_PLANS`) are read by name with :meth:`Plan.bundled`.
 
 Plans are written as TOML (millimetres, degrees, micrometres and dB at this
 edge, every key carrying its unit) and read by :meth:`Plan.from_toml` /
@@ -31,8 +35,10 @@ from typing import Any
 
 import numpy as np
 
+from synth.dataset.classes import check_class_balance
 from synth.dataset.distributions import (
     Distribution,
+    Mixture,
     did_you_mean,
     from_file,
     is_number,
@@ -41,12 +47,15 @@ from synth.dataset.distributions import (
     to_file,
 )
 from synth.dataset.feasibility import check_feasible
+from synth.dataset.machines import Machines
 from synth.dataset.parameters import MM, PARAMETERS, SPALL_SIZE_FIELDS, by_key
 from synth.dataset.sizes import Progressions, SpallSize
 from synth.params import GearPair
 from synth.sensor import UNITS
 
 __all__ = [
+    "BUNDLED_PLANS",
+    "DEFAULT_PLAN",
     "DESIGNS",
     "FORMAT_VERSION",
     "Plan",
@@ -56,8 +65,20 @@ __all__ = [
 DESIGNS = ("random", "lhs", "sobol")
 """Designs: independent draws, Latin hypercube, scrambled Sobol' (scipy.stats.qmc)."""
 
-FORMAT_VERSION = 1
-"""Version of the plan file format (the ``format`` key, optional)."""
+FORMAT_VERSION = 2
+"""Version of the plan file format (the ``format`` key, optional: a file
+without it is read as the newest). Format 2 adds monitored machines, sizes
+between spall levels and level weights, ``spall.x_position``,
+``mesh.spall_contact``, mixtures of ranges, progression growth laws and the
+severity-balance check; every format-1 file reads unchanged, and a file
+that declares ``format = 1`` may not use them."""
+
+BUNDLED_PLANS = ("incipient",)
+"""Plans shipped in ``synth/plans/`` (``--plan NAME``); see docs/plan_format.md."""
+
+DEFAULT_PLAN = "incipient"
+"""The bundled plan :meth:`Plan.default` reads (``gearspall dataset`` without
+``--plan``, ``gearspall bench``)."""
 
 SENSOR_UNITS = UNITS  # defined once, in synth.sensor
 _TOP_KEYS = (
@@ -72,7 +93,14 @@ _TOP_KEYS = (
     "pair",
 )
 _EXTRA_SECTION_KEYS = {"sensor": ("unit",)}
-_TABLES = ("cells", "spall_levels", "progressions", "severity")
+_TABLES = (
+    "cells",
+    "spall_levels",
+    "spall_sizes",
+    "progressions",
+    "machines",
+    "severity",
+)
 
 
 _DEFAULT_BINS = (4e-9, 9e-9)
@@ -114,13 +142,29 @@ class Plan:
     spall_levels : tuple of SpallSize, default ()
         Discrete spall sizes; spalled runs take one of them (a design
         dimension) instead of drawing width, length and depth.
+    spall_between : float, default 0.0
+        Fraction of the spalled independent runs whose size is drawn between
+        two adjacent levels instead of on one (``[spall_sizes] between``;
+        the levels must then grow in removed volume); see
+        :mod:`synth.dataset.assign`.
+    spall_level_weights : tuple of float, default ()
+        Relative frequency of each level among the on-level runs (empty:
+        equal).
     progressions : Progressions or None, default None
         Growing-spall records, appended after the independent runs.
+    machines : Machines or None, default None
+        Monitored machines' records, appended after the progressions.
     severity_bins : tuple of float, default (4e-9, 9e-9)
         Increasing edges of the spalled severity classes in removed volume
         [m^3] (4 and 9 mm^3); see :func:`severity_class`.
     severity_names : tuple of str, default ("incipient", "moderate", "severe")
         Names of the spalled classes, one more than the edges.
+    severity_min_runs : int, default 0
+        Every class, healthy included, must expect at least this many runs
+        (:func:`synth.dataset.classes.expected_class_counts`).
+    severity_max_ratio : float or None, default None
+        The most populous spalled class may expect at most this many times
+        the runs of the least populous one.
     sensor_unit : {"m/s^2", "g"}, default "m/s^2"
         Unit of the stored accelerometer channels.
     pair : {"paper"}, default "paper"
@@ -154,9 +198,14 @@ class Plan:
     speed_cells: tuple[float, ...] = ()
     load_cells: tuple[float, ...] = ()
     spall_levels: tuple[SpallSize, ...] = ()
+    spall_between: float = 0.0
+    spall_level_weights: tuple[float, ...] = ()
     progressions: Progressions | None = None
+    machines: Machines | None = None
     severity_bins: tuple[float, ...] = _DEFAULT_BINS
     severity_names: tuple[str, ...] = _DEFAULT_NAMES
+    severity_min_runs: int = 0
+    severity_max_ratio: float | None = None
     sensor_unit: str = "m/s^2"
     pair: str = "paper"
     seed: int | None = None
@@ -167,6 +216,7 @@ class Plan:
             "speed_cells",
             "load_cells",
             "spall_levels",
+            "spall_level_weights",
             "severity_bins",
             "severity_names",
         ):
@@ -179,8 +229,10 @@ class Plan:
                 )
             PARAMETERS[name].check(dist)
         self._check_cells()
+        self._check_sizes()
         self._check_severity()
         check_feasible(self)
+        check_class_balance(self)
 
     def __reduce__(self) -> tuple[Any, ...]:
         kwargs = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -251,6 +303,35 @@ class Plan:
                     )
         if "spall_depth" in self.parameters and "spall_depth_ratio" in self.parameters:
             raise plan_error("give spall.depth_mm or spall.depth_ratio, not both")
+        if "spall_x_start" in self.parameters and "spall_x_position" in self.parameters:
+            raise plan_error("give spall.x_start_mm or spall.x_position, not both")
+
+    def _check_sizes(self) -> None:
+        b, w = self.spall_between, self.spall_level_weights
+        if not (is_number(b) and 0.0 <= b <= 1.0):
+            raise plan_error(
+                f"spall_sizes.between must be a number in [0, 1], got {b!r}"
+            )
+        if (b > 0 or w) and not self.spall_levels:
+            raise plan_error("[spall_sizes] needs [[spall_levels]] to draw sizes from")
+        if b > 0:
+            if len(self.spall_levels) < 2:
+                raise plan_error("spall_sizes.between needs at least two spall levels")
+            vol = [lv.removed_volume for lv in self.spall_levels]
+            if any(a >= c for a, c in itertools.pairwise(vol)):
+                raise plan_error(
+                    "spall_sizes.between draws sizes between adjacent levels: list "
+                    "the [[spall_levels]] in increasing removed volume"
+                )
+        if w and (
+            len(w) != len(self.spall_levels)
+            or not all(is_number(x) and x >= 0 for x in w)
+            or sum(w) <= 0
+        ):
+            raise plan_error(
+                f"spall_sizes.weights needs one number >= 0 per spall level "
+                f"({len(self.spall_levels)}), not all 0; got {list(w)!r}"
+            )
 
     def _check_severity(self) -> None:
         bins = self.severity_bins
@@ -265,6 +346,12 @@ class Plan:
             )
         if not all(isinstance(n, str) and n for n in self.severity_names):
             raise plan_error("severity.names must be non-empty strings")
+        m = self.severity_min_runs
+        if isinstance(m, bool) or not isinstance(m, int) or m < 0:
+            raise plan_error(f"severity.min_runs must be an integer >= 0, got {m!r}")
+        r = self.severity_max_ratio
+        if r is not None and not (is_number(r) and math.isfinite(r) and r >= 1):
+            raise plan_error(f"severity.max_ratio must be a number >= 1, got {r!r}")
 
     def support(self, name: str) -> tuple[Any, Any]:
         """Smallest and largest value the plan can draw of a parameter (SI)."""
@@ -282,15 +369,36 @@ class Plan:
 
     @property
     def n_records(self) -> int:
-        """All runs: independent ones plus progression records [-]."""
-        p = self.progressions
-        return self.n_runs + (0 if p is None else p.count * p.records)
+        """All runs: independent ones, progression and machine records [-]."""
+        p, m = self.progressions, self.machines
+        return (
+            self.n_runs
+            + (0 if p is None else p.count * p.records)
+            + (0 if m is None else m.count * m.records)
+        )
 
     @property
     def n_spallable(self) -> int:
         """Runs that can carry a spall (0 when every run is healthy)."""
         n = 0 if self.healthy_fraction >= 1.0 else self.n_runs
-        return n + (0 if self.progressions is None else self.progressions.count)
+        n += 0 if self.progressions is None else self.progressions.count
+        return n + (0 if self.machines is None else self.machines.count)
+
+    @property
+    def format_version(self) -> int:
+        """The oldest plan format that can state this plan (1 or 2)."""
+        new = (
+            self.machines is not None,
+            self.spall_between > 0,
+            bool(self.spall_level_weights),
+            self.severity_min_runs > 0,
+            self.severity_max_ratio is not None,
+            self.progressions is not None and self.progressions.growth != "linear",
+            "spall_x_position" in self.parameters,
+            "spall_contact" in self.parameters,
+            any(isinstance(d, Mixture) for d in self.parameters.values()),
+        )
+        return 2 if any(new) else 1
 
     def gear_pair(self) -> GearPair:
         """Return the plan's :class:`~synth.params.GearPair`."""
@@ -330,11 +438,33 @@ class Plan:
 
     @classmethod
     def default(cls) -> Plan:
-        """Read the bundled default plan, ``synth/plans/default.toml``."""
+        """Read the default plan, the bundled :data:`DEFAULT_PLAN` (``benchmark``)."""
+        return cls.bundled(DEFAULT_PLAN)
+
+    @classmethod
+    def bundled(cls, name: str) -> Plan:
+        """Read a bundled plan, ``synth/plans/NAME.toml`` (:data:`BUNDLED_PLANS`)."""
+        if name not in BUNDLED_PLANS:
+            raise plan_error(
+                f"no bundled plan {name!r}{did_you_mean(name, BUNDLED_PLANS)} "
+                f"(bundled: {', '.join(BUNDLED_PLANS)})"
+            )
         text = (
-            resources.files("synth").joinpath("plans/default.toml").read_text("utf-8")
+            resources.files("synth").joinpath(f"plans/{name}.toml").read_text("utf-8")
         )
         return cls.from_dict(tomllib.loads(text))
+
+    @classmethod
+    def resolve(cls, plan: str | PathLike[str]) -> Plan:
+        """Read a plan named on a command line: a bundled name or a TOML file.
+
+        A bare name of :data:`BUNDLED_PLANS` (``benchmark``) is the bundled
+        plan; anything else is a path (``./benchmark.toml`` is a file).
+        """
+        text = str(plan)
+        if text in BUNDLED_PLANS:
+            return cls.bundled(text)
+        return cls.from_toml(plan)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Plan:
@@ -345,6 +475,7 @@ class Plan:
         known = (*_TOP_KEYS, *sorted(sections), *_TABLES)
         kwargs: dict[str, Any] = {}
         parameters: dict[str, Distribution] = {}
+        declared = data.get("format", FORMAT_VERSION)
         for key, value in data.items():
             if key not in known:
                 raise plan_error(f"unknown key {key!r}{did_you_mean(key, known)}")
@@ -371,10 +502,10 @@ class Plan:
             elif key in _TABLES:
                 kwargs.update(_parse_table(key, value))
             elif key == "format":
-                if value != FORMAT_VERSION:
+                if isinstance(value, bool) or value not in (1, FORMAT_VERSION):
                     raise plan_error(
-                        f"format {value!r} is not supported (this reads format "
-                        f"{FORMAT_VERSION})"
+                        f"format {value!r} is not supported (this reads formats 1 "
+                        f"to {FORMAT_VERSION})"
                     )
             else:
                 name = {"duration_s": "duration", "fs_hz": "fs"}.get(key, key)
@@ -383,12 +514,20 @@ class Plan:
             kwargs["fs"] = float(kwargs["fs"])
         if isinstance(kwargs.get("duration"), int):
             kwargs["duration"] = float(kwargs["duration"])
-        return cls(parameters=parameters, **kwargs)
+        plan = cls(parameters=parameters, **kwargs)
+        if declared < plan.format_version:
+            raise plan_error(
+                "the file says format = 1 but uses format-2 keys (monitored "
+                "machines, [spall_sizes], spall.x_position, mesh.spall_contact, "
+                "mixtures, progressions.growth, severity.min_runs/max_ratio); "
+                "write format = 2"
+            )
+        return plan
 
     def to_dict(self) -> dict[str, Any]:
         """Return the TOML form of the plan (round-trips through :meth:`from_dict`)."""
         out: dict[str, Any] = {
-            "format": FORMAT_VERSION,
+            "format": self.format_version,
             "n_runs": self.n_runs,
             "duration_s": self.duration,
             "fs_hz": self.fs,
@@ -414,12 +553,25 @@ class Plan:
             out["cells"] = cells
         if self.spall_levels:
             out["spall_levels"] = [s.to_toml() for s in self.spall_levels]
+        sizes: dict[str, Any] = {}
+        if self.spall_between > 0:
+            sizes["between"] = self.spall_between
+        if self.spall_level_weights:
+            sizes["weights"] = list(self.spall_level_weights)
+        if sizes:
+            out["spall_sizes"] = sizes
         if self.progressions is not None:
             out["progressions"] = self.progressions.to_toml()
+        if self.machines is not None:
+            out["machines"] = self.machines.to_toml()
         out["severity"] = {
             "bins_mm3": [to_file(b, MM**3) for b in self.severity_bins],
             "names": list(self.severity_names),
         }
+        if self.severity_min_runs:
+            out["severity"]["min_runs"] = self.severity_min_runs
+        if self.severity_max_ratio is not None:
+            out["severity"]["max_ratio"] = self.severity_max_ratio
         return out
 
 
@@ -460,8 +612,33 @@ def _parse_table(key: str, value: Any) -> dict[str, Any]:
         return out
     if key == "progressions":
         return {"progressions": Progressions.from_toml(value)}
-    # severity
-    keys = ("bins_mm3", "names")
+    if key == "machines":
+        return {"machines": Machines.from_toml(value)}
+    if key == "spall_sizes":
+        return _parse_spall_sizes(value)
+    return _parse_severity(value)
+
+
+def _parse_spall_sizes(value: Mapping[str, Any]) -> dict[str, Any]:
+    keys = ("between", "weights")
+    for k in value:
+        if k not in keys:
+            raise plan_error(f"unknown key spall_sizes.{k}{did_you_mean(k, keys)}")
+    out: dict[str, Any] = {}
+    if "between" in value:
+        out["spall_between"] = value["between"]
+    if "weights" in value:
+        w = value["weights"]
+        if not isinstance(w, list) or not all(is_number(x) for x in w):
+            raise plan_error(
+                f"spall_sizes.weights must be an array of numbers, got {w!r}"
+            )
+        out["spall_level_weights"] = tuple(float(x) for x in w)
+    return out
+
+
+def _parse_severity(value: Mapping[str, Any]) -> dict[str, Any]:
+    keys = ("bins_mm3", "names", "min_runs", "max_ratio")
     for k in value:
         if k not in keys:
             raise plan_error(f"unknown key severity.{k}{did_you_mean(k, keys)}")
@@ -481,6 +658,10 @@ def _parse_table(key: str, value: Any) -> dict[str, Any]:
         out["severity_names"] = tuple(
             f"class_{k + 1}" for k in range(len(value["bins_mm3"]) + 1)
         )
+    if "min_runs" in value:
+        out["severity_min_runs"] = value["min_runs"]
+    if "max_ratio" in value:
+        out["severity_max_ratio"] = value["max_ratio"]
     return out
 
 

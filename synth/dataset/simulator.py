@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
@@ -29,8 +30,8 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from synth.dataset.draw import RunSpec, record_fields
 from synth.dataset.parameters import PARAMETERS
+from synth.dataset.runspec import RunSpec, record_fields
 from synth.dynamics import (
     Conditions,
     IntegrationError,
@@ -55,6 +56,7 @@ __all__ = [
     "sensor_model",
     "simulate_physics",
     "speed_profile",
+    "twin_spec",
 ]
 
 
@@ -274,10 +276,57 @@ class PhysicsSimulator:
         return simulate_physics(spec, rng=rng)
 
 
+def twin_spec(
+    spec: RunSpec, *, spall: bool = True, noise: bool = True, errors: bool = True
+) -> RunSpec:
+    """Return the run without its spall, sensor noise or manufacturing errors.
+
+    Parameters
+    ----------
+    spec : RunSpec
+    spall, noise, errors : bool, default True
+        Keep the spall / the sensor noise (``snr_db``) / the eccentricities
+        and pitch errors. Everything else (the pair's surface, backlash,
+        transmission error, supports, transfer path, operating point, seeds)
+        stays.
+
+    Returns
+    -------
+    RunSpec
+        ``spec`` itself when all three are kept.
+    """
+    changes: dict[str, Any] = {}
+    if not spall and spec.spalled:
+        changes.update(
+            spalled=False, spall_tooth=-1, spall_level=-1, spall_between=-1,
+            spall_x_position=math.nan,
+            **{f: math.nan for f in (
+                "spall_width", "spall_length", "spall_depth", "spall_angle",
+                "spall_x_start",
+            )},
+        )  # fmt: skip
+    if not noise:
+        changes["snr_db"] = math.inf
+    if not errors:
+        changes.update(eccentricity_pinion=0.0, eccentricity_gear=0.0, pitch_error=0.0)
+    return dataclasses.replace(spec, **changes) if changes else spec
+
+
 def resimulate(
-    spec: RunSpec | Mapping[str, Any], simulator: Simulator | None = None
+    spec: RunSpec | Mapping[str, Any],
+    simulator: Simulator | None = None,
+    *,
+    spall: bool = True,
+    noise: bool = True,
+    errors: bool = True,
 ) -> NDArray[np.float32]:
-    """Simulate a run again from its label row (or spec): its stored signals.
+    """Simulate a run again from its label row (or spec): its signals, or a twin's.
+
+    With every flag True the result is the stored signal, bit for bit. The
+    twins for a detectability map are the same run without the spall, without
+    the sensor noise or without the manufacturing errors (:func:`twin_spec`):
+    ``resimulate(row, spall=False, noise=False)`` is the noise-free healthy
+    twin of a spalled run.
 
     Parameters
     ----------
@@ -285,12 +334,24 @@ def resimulate(
         A :class:`RunSpec` or a label row (``labels.loc[run_id]``).
     simulator : Simulator, optional
         Default :class:`PhysicsSimulator`.
+    spall, noise, errors : bool, default True
+        Keep the spall / the sensor noise / the manufacturing errors.
 
     Returns
     -------
     ndarray of float32, shape (n_channels, n_samples)
+
+    Notes
+    -----
+    With ``noise=True`` a twin draws its noise from the run's own seed, the
+    same unit-variance realisation scaled to the twin's own noise-free power
+    (the SNR is relative to each channel's power), so the twin's noise is not
+    the stored run's noise sample for sample; take ``noise=False`` twins and
+    add noise afterwards to compare components exactly. The tach carries no
+    noise and is the same in every twin.
     """
     if not isinstance(spec, RunSpec):
         spec = RunSpec.from_row(spec)
+    spec = twin_spec(spec, spall=spall, noise=noise, errors=errors)
     sim = PhysicsSimulator() if simulator is None else simulator
     return sim(spec, rng=np.random.default_rng(spec.seed)).signals

@@ -2,7 +2,12 @@
 
 A :class:`SpallSize` is a spall without a place (width, length, depth, SI);
 a plan's ``spall_levels`` and the start and end of its
-:class:`Progressions` are sizes, written in millimetres in plan files.
+:class:`Progressions` (and monitored machines) are sizes, written in
+millimetres in plan files. :data:`GROWTH_LAWS` says how a size grows between
+two sizes: ``"linear"`` in width, length and depth (format 1), or
+``"geometric"``, each dimension by the same ratio per step, so the volume
+grows by a nearly constant ratio and a growth from incipient to severe
+spends as many records in every decade of volume.
 """
 
 from __future__ import annotations
@@ -23,7 +28,10 @@ from synth.dataset.distributions import (
 from synth.dataset.parameters import MM
 from synth.params import spall_depth_fits, spall_removed_volume
 
-__all__ = ["Progressions", "SpallSize"]
+__all__ = ["GROWTH_LAWS", "Progressions", "SpallSize"]
+
+GROWTH_LAWS = ("linear", "geometric")
+"""How a spall grows between two sizes (see the module docstring)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -81,6 +89,28 @@ class SpallSize:
         """Size measure, :func:`synth.params.spall_removed_volume` [m^3]."""
         return spall_removed_volume(self.width, self.length, self.depth)
 
+    def toward(self, end: SpallSize, f: float, law: str = "linear") -> SpallSize:
+        """Return the size a fraction ``f`` in [0, 1] of the way to ``end``.
+
+        ``law="linear"``: w + f (w_end - w), the same for length and depth;
+        ``"geometric"``: w (w_end / w)^f, each dimension. Both keep the depth
+        within half the width when the two ends do (the ratio h/w moves
+        monotonically between its end values).
+        """
+        if law == "linear":
+            return SpallSize(
+                width=self.width + f * (end.width - self.width),
+                length=self.length + f * (end.length - self.length),
+                depth=self.depth + f * (end.depth - self.depth),
+            )
+        if law == "geometric":
+            return SpallSize(
+                width=self.width * (end.width / self.width) ** f,
+                length=self.length * (end.length / self.length) ** f,
+                depth=self.depth * (end.depth / self.depth) ** f,
+            )
+        raise plan_error(f"growth must be one of {', '.join(GROWTH_LAWS)}, got {law!r}")
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Progressions:
@@ -88,9 +118,9 @@ class Progressions:
 
     Every progression is one drawn pair and operating condition (all
     parameters drawn once, the spall position too); only the spall size and
-    the noise realisation change between its records. The size grows
-    linearly in width, length and depth from ``start`` to ``end`` over
-    ``steps`` records (plus a healthy record first if ``include_healthy``).
+    the noise realisation change between its records. The size grows from
+    ``start`` to ``end`` over ``steps`` records (plus a healthy record first
+    if ``include_healthy``), by ``growth`` (:data:`GROWTH_LAWS`).
 
     Parameters
     ----------
@@ -102,6 +132,8 @@ class Progressions:
         Smallest and largest spall; ``end`` >= ``start`` in every dimension.
     include_healthy : bool, default True
         Record the pair once more before the spall appears (step 0).
+    growth : {"linear", "geometric"}, default "linear"
+        Linear in width, length and depth (format 1), or geometric (format 2).
     """
 
     count: int
@@ -109,6 +141,7 @@ class Progressions:
     start: SpallSize
     end: SpallSize
     include_healthy: bool = True
+    growth: str = "linear"
 
     def __post_init__(self) -> None:
         for name, least in (("count", 1), ("steps", 2)):
@@ -122,19 +155,14 @@ class Progressions:
                 f"progressions.include_healthy must be true or false, got "
                 f"{self.include_healthy!r}"
             )
-        for name in ("width", "length", "depth"):
-            if getattr(self.end, name) < getattr(self.start, name):
-                raise plan_error(
-                    f"progressions: end {name} is smaller than start {name}: a "
-                    f"progression's spall grows"
-                )
+        check_growth("progressions", self.start, self.end, self.growth)
 
     @classmethod
     def from_toml(cls, value: Any) -> Progressions:
         """Read the ``[progressions]`` table of a plan file."""
         if not isinstance(value, Mapping):
             raise plan_error("[progressions] must be a table")
-        keys = ("count", "steps", "start", "end", "include_healthy")
+        keys = ("count", "steps", "start", "end", "include_healthy", "growth")
         for k in value:
             if k not in keys:
                 raise plan_error(f"unknown key progressions.{k}{did_you_mean(k, keys)}")
@@ -147,17 +175,21 @@ class Progressions:
             start=SpallSize.from_toml(value["start"], "progressions.start"),
             end=SpallSize.from_toml(value["end"], "progressions.end"),
             include_healthy=value.get("include_healthy", True),
+            growth=value.get("growth", "linear"),
         )
 
     def to_toml(self) -> dict[str, Any]:
         """Return the ``[progressions]`` table."""
-        return {
+        out = {
             "count": self.count,
             "steps": self.steps,
             "include_healthy": self.include_healthy,
             "start": self.start.to_toml(),
             "end": self.end.to_toml(),
         }
+        if self.growth != "linear":
+            out["growth"] = self.growth
+        return out
 
     @property
     def records(self) -> int:
@@ -169,10 +201,17 @@ class Progressions:
         k = step - int(self.include_healthy)
         if k < 0:
             return None
-        f = k / (self.steps - 1)
-        s, e = self.start, self.end
-        return SpallSize(
-            width=s.width + f * (e.width - s.width),
-            length=s.length + f * (e.length - s.length),
-            depth=s.depth + f * (e.depth - s.depth),
+        return self.start.toward(self.end, k / (self.steps - 1), self.growth)
+
+
+def check_growth(where: str, start: SpallSize, end: SpallSize, growth: Any) -> None:
+    """Refuse a growth law that is not one, or an end smaller than the start."""
+    if growth not in GROWTH_LAWS:
+        raise plan_error(
+            f"{where}.growth must be one of {', '.join(GROWTH_LAWS)}, got {growth!r}"
         )
+    for name in ("width", "length", "depth"):
+        if getattr(end, name) < getattr(start, name):
+            raise plan_error(
+                f"{where}: end {name} is smaller than start {name}: a spall grows"
+            )

@@ -90,12 +90,16 @@ def _jsonable(value: Any) -> Any:
 
 
 def dataset_golden() -> dict[str, Any]:
-    """Labels and per-run signal hashes of a 4-run default-plan dataset, seed 3."""
-    from synth import generate_dataset, open_dataset
+    """Labels and per-run signal hashes of a 4-run dataset, seed 3.
+
+    The bundled ``incipient`` plan (the default plan until issue 15), pinned by
+    name so that a change of the default does not move the golden file.
+    """
+    from synth import Plan, generate_dataset, open_dataset
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "ds"
-        generate_dataset(out, n=4, seed=3, workers=1)
+        generate_dataset(out, Plan.bundled("incipient"), n=4, seed=3, workers=1)
         ds = open_dataset(out)
         labels = ds.labels
         runs = []

@@ -10,6 +10,7 @@ itself.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -27,7 +28,7 @@ from synth.dataset import (
 from synth.dataset.simulator import gear_pair, sensor_model
 from synth.sensor import Channel, channels_for
 
-__all__ = ["ToySimulator", "cell_plan", "small_plan"]
+__all__ = ["ToySimulator", "cell_plan", "machine_plan", "small_plan"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -129,3 +130,50 @@ def cell_plan():
             end=SpallSize(width=3e-3, length=12e-3, depth=1e-3),
         ),
     )
+
+
+def machine_plan(**kw):
+    """A small format-2 plan shaped like the benchmark: cells, levels and sizes
+    between them, monitored machines, a flank-relative position, an SNR mixture,
+    both contact models."""
+    from synth.dataset import Choice, Machines, Mixture
+
+    levels = (
+        SpallSize(width=1e-3, length=2e-3, depth=0.2e-3),
+        SpallSize(width=2e-3, length=6e-3, depth=0.7e-3),
+        SpallSize(width=3e-3, length=12e-3, depth=1.5e-3),
+        SpallSize(width=4e-3, length=16e-3, depth=2e-3),
+        SpallSize(width=8e-3, length=19e-3, depth=3e-3),
+    )
+    base = dict(
+        n_runs=60,
+        block_size=8,
+        duration=0.05,
+        fs=5000.0,
+        healthy_fraction=0.25,
+        speed_cells=(300.0, 900.0, 1500.0, 2400.0),
+        load_cells=(60.0, 120.0, 220.0),
+        spall_levels=levels,
+        spall_between=0.3,
+        machines=Machines(
+            count=4,
+            healthy_records=6,
+            spalled_records=3,
+            start=levels[1],
+            end=levels[-1],
+        ),
+        parameters={
+            "spall_angle": Uniform(low=14 * math.pi / 180, high=22 * math.pi / 180),
+            "spall_x_position": Uniform(low=0.0, high=1.0),
+            "spall_contact": Choice(values=("paper", "slices")),
+            "eccentricity_pinion": Uniform(low=4e-6, high=17e-6),
+            "snr_db": Mixture(
+                components=(Uniform(low=20.0, high=40.0), Uniform(low=-4.0, high=20.0)),
+                weights=(0.5, 0.5),
+            ),
+        },
+        severity_bins=(2e-9, 20e-9, 100e-9),
+        severity_names=("incipient", "small", "moderate", "severe"),
+    )
+    base.update(kw)
+    return Plan(**base)
