@@ -2,23 +2,38 @@
 
 The evaluation protocol of the models: a split never shares a run between
 train, validation and test, never puts runs whose signals are missing into
-any set, keeps the records of a growing-spall progression together (they share
-one gear pair), and can hold out whole conditions, so that a test measures
-generalisation rather than memory:
+any set, keeps every **machine** on one side (the records of a progression
+or a monitored machine share one gear pair: ``machine_id`` in the labels; an
+independent run is a machine of its own), and can hold out whole
+conditions, so that a test measures generalisation rather than memory:
 
 ``by="run"``
-    random runs;
+    random runs (whole machines);
+``by="machine"``
+    a random ``test`` fraction of the machines of each kind (monitored,
+    progression, independent run) is held out whole: machines unseen in
+    training;
 ``by="speed"``
     every run on the held-out speed cells of the plan;
 ``by="cell"``
     every run on the held-out (speed, load) cells;
 ``by="spall_size"``
-    every spalled run on the held-out spall levels, plus a random fraction of
-    the healthy runs.
+    every spalled independent run on the held-out spall levels, plus a
+    random fraction of the healthy independent runs.
 
 Each held-out run is labelled *interpolation* when its held-out value lies
 strictly inside the range the training runs span (for cells: inside their
 convex hull) and *extrapolation* otherwise; report a metric per group.
+
+Machines whose records span several conditions (monitored machines) cannot
+follow a held-out cell record by record. With ``by="speed"`` or ``"cell"``
+a random ``test`` fraction of them is held out whole: their records on the
+held-out cells are grouped as interpolation / extrapolation like the others,
+their records on training cells form the group ``"machine_context"`` (the
+test machine's own history, e.g. its healthy baseline), and the training
+machines' records on held-out cells are left out, so no training run sits on
+a held-out cell. With ``by="spall_size"`` the machines and the sizes drawn
+between a held-out level and its neighbours are left out.
 
 The plan is read from the dataset's manifest with
 :meth:`synth.dataset.Plan.from_dict`, the one parser of the plan format.
@@ -39,7 +54,7 @@ from synth.dataset import Dataset, Plan
 
 __all__ = ["SPLITS", "Split", "split"]
 
-SPLITS = ("run", "speed", "cell", "spall_size")
+SPLITS = ("run", "machine", "speed", "cell", "spall_size")
 """The ways of splitting, the values of ``split(..., by=)``."""
 
 
@@ -110,14 +125,18 @@ def split(
     ----------
     dataset : synth.dataset.Dataset
         An open dataset (:func:`synth.dataset.open_dataset`).
-    by : {"run", "speed", "cell", "spall_size"}
-        ``run``: random by run. ``speed``: the test set is every run on
-        the held-out speed cells. ``cell``: every run on the held-out
-        speed x load cells. ``spall_size``: the test set is every
-        spalled run on the held-out spall levels, plus a random
-        ``test`` fraction of the healthy runs.
+    by : {"run", "machine", "speed", "cell", "spall_size"}
+        ``run``: random by run (whole machines). ``machine``: a ``test``
+        fraction of the machines of each kind held out whole. ``speed``:
+        the test set is every run on the held-out speed cells. ``cell``:
+        every run on the held-out speed x load cells. ``spall_size``: the
+        test set is every spalled independent run on the held-out spall
+        levels, plus a random ``test`` fraction of the healthy ones.
     test : float, default 0.2
-        Test fraction for random assignment [-].
+        Test fraction for random assignment [-]: of the runs (``run``), of
+        the machines of each kind (``machine``), of the monitored machines
+        held out whole (``speed``, ``cell``; see the module docstring), of
+        the healthy runs (``spall_size``).
     validation : float, default 0.2
         Fraction of the remaining (training) runs set aside for
         validation [-]; validation never touches the test runs.
@@ -141,32 +160,41 @@ def split(
     Notes
     -----
     Only runs with status ``ok`` take part (:meth:`Dataset.usable`). The
-    records of one progression share a gear pair and stay in the same split.
-    With ``by="spall_size"`` progression records are left out (their sizes
-    lie between levels).
+    records of one machine (``machine_id``: a progression, a monitored
+    machine) share a gear pair and stay in the same part; datasets without
+    the column group progressions as before. With ``by="spall_size"`` the
+    records of multi-record machines are left out (their sizes grow through
+    the levels), and so are sizes drawn between a held-out level and its
+    neighbours. ``test_groups`` may also hold ``"machine_context"``
+    (``speed``, ``cell``) or one group per machine kind (``machine``).
     """
     for name, v in (("test", test), ("validation", validation)):
         if not 0 <= v < 1:
             raise ValueError(f"{name} fraction must be in [0, 1), got {v!r}")
     lab = dataset.usable()
     rng = np.random.default_rng(seed)
+    if by not in SPLITS:
+        raise ValueError(
+            f"by must be one of {', '.join(repr(b) for b in SPLITS)}, got {by!r}"
+        )
+    lab = lab.assign(_machine=_machine_ids(lab))
     if by == "run":
         test_ids, rest = _random_part(lab, test, rng)
         side = _HeldOut(test_ids, rest, (), {})
+    elif by == "machine":
+        side = _by_machine(lab, test, rng)
     elif by == "speed":
         side = _by_speed(lab, Plan.from_dict(dataset.manifest["plan"]), held_out)
+        side = _whole_machines(lab, side, test, rng)
     elif by == "cell":
         plan = Plan.from_dict(dataset.manifest["plan"])
         side = _by_cell(lab, plan, held_out, test_cells)
-    elif by == "spall_size":
+        side = _whole_machines(lab, side, test, rng)
+    else:
         plan = Plan.from_dict(dataset.manifest["plan"])
         side = _by_spall_size(lab, plan, held_out, test, rng)
-    else:
-        raise ValueError(
-            f"by must be 'run', 'speed', 'cell' or 'spall_size', got {by!r}"
-        )
     val_ids, train = _random_part(side.rest, validation, rng)
-    return Split(
+    out = Split(
         train=np.sort(train.index.to_numpy(np.int64)),
         validation=np.sort(val_ids.astype(np.int64)),
         test=np.sort(np.asarray(side.test, dtype=np.int64)),
@@ -174,6 +202,81 @@ def split(
         held_out=side.held,
         test_groups=side.groups,
     )
+    _check_machines_apart(lab, out)
+    return out
+
+
+def _machine_ids(lab: pd.DataFrame) -> NDArray[np.int64]:
+    """Return the machine of every run (older datasets: progressions, else run)."""
+    if "machine_id" in lab:
+        return lab["machine_id"].to_numpy(np.int64)
+    prog = lab["progression"].to_numpy(np.int64)
+    return np.where(prog >= 0, -1 - prog, lab.index.to_numpy(np.int64))
+
+
+def _check_machines_apart(lab: pd.DataFrame, out: Split) -> None:
+    """Refuse (as a bug) a split that puts one machine on two sides."""
+    machine = lab["_machine"]
+    parts = [set(machine.loc[ids].tolist()) for ids in (out.train, out.validation)]
+    parts.append(set(machine.loc[out.test].tolist()))
+    if parts[0] & parts[1] or parts[0] & parts[2] or parts[1] & parts[2]:
+        raise RuntimeError("internal error: a machine straddles the split")
+
+
+def _pick_machines(
+    machines: Sequence[int], fraction: float, rng: np.random.Generator
+) -> list[int]:
+    """Pick a random ``fraction`` of machines (>= 1, never all, of two or more)."""
+    ids = sorted(set(machines))
+    if fraction == 0 or len(ids) < 2:
+        return []
+    k = min(len(ids) - 1, max(1, round(fraction * len(ids))))
+    return [int(m) for m in rng.permutation(ids)[:k]]
+
+
+def _by_machine(lab: pd.DataFrame, test: float, rng: np.random.Generator) -> _HeldOut:
+    kinds = (
+        lab["machine_kind"]
+        if "machine_kind" in lab
+        else pd.Series(
+            np.where(lab["progression"] >= 0, "progression", "run"), index=lab.index
+        )
+    )
+    chosen: list[int] = []
+    groups: dict[str, NDArray[np.int64]] = {}
+    for kind in sorted(set(kinds)):
+        picked = _pick_machines(lab.loc[kinds == kind, "_machine"].tolist(), test, rng)
+        chosen += picked
+        ids = lab.index[(kinds == kind) & lab["_machine"].isin(picked)]
+        if len(ids):
+            groups[kind] = np.sort(ids.to_numpy(np.int64))
+    mask = lab["_machine"].isin(chosen).to_numpy()
+    multi = [m for m in chosen if (lab["_machine"] == m).sum() > 1]
+    return _HeldOut(
+        lab.index[mask].to_numpy(), lab[~mask], tuple(sorted(multi)), groups
+    )
+
+
+def _whole_machines(
+    lab: pd.DataFrame, side: _HeldOut, test: float, rng: np.random.Generator
+) -> _HeldOut:
+    """Keep machines whose records straddle a held-out condition on one side."""
+    on = lab.index.isin(side.test)
+    machine = lab["_machine"]
+    straddle = sorted(set(machine[on]) & set(machine[~on]))
+    if not straddle:
+        return side
+    to_test = set(_pick_machines(straddle, test, rng))
+    spread = machine.isin(straddle).to_numpy()
+    test_m = machine.isin(to_test).to_numpy()
+    keep = (~spread & on) | test_m  # held-out runs of whole machines, test machines
+    context = test_m & ~on
+    groups = {
+        k: np.setdiff1d(v, lab.index[spread & ~test_m]) for k, v in side.groups.items()
+    }
+    groups["machine_context"] = np.sort(lab.index[context].to_numpy(np.int64))
+    rest = lab[~on & ~test_m]  # the training machines' held-out runs are left out
+    return _HeldOut(lab.index[keep].to_numpy(), rest, side.held, groups)
 
 
 def _by_speed(
@@ -289,7 +392,16 @@ def _by_spall_size(
     chosen = _held_out(
         order, held_out, list(range(len(levels))), "spall level", by_value=False
     )
-    lab = lab[lab["progression"] < 0]
+    single = (
+        lab["machine_kind"] == "run"
+        if "machine_kind" in lab
+        else lab["progression"] < 0
+    )
+    lab = lab[single]
+    if "spall_between" in lab:  # sizes next to a held-out level: neither side
+        k = lab["spall_between"]
+        near = (k >= 0) & (k.isin(chosen) | (k + 1).isin(chosen))
+        lab = lab[~near]
     spalled = lab["spalled"].to_numpy(bool)
     on_held = lab["spall_level"].isin(chosen).to_numpy()
     healthy_test, healthy_rest = _random_part(lab[~spalled], test, rng)
@@ -387,13 +499,11 @@ def _held_out(
 def _random_part(
     lab: pd.DataFrame, fraction: float, rng: np.random.Generator
 ) -> tuple[NDArray[np.int64], pd.DataFrame]:
-    """Split off a random ``fraction`` of the runs, keeping progressions together."""
+    """Split off a random ``fraction`` of the runs, keeping machines together."""
     if lab.empty or fraction == 0:
         return np.zeros(0, np.int64), lab
-    group = np.where(
-        lab["progression"].to_numpy() >= 0,
-        -1 - lab["progression"].to_numpy(),
-        lab.index.to_numpy(),
+    group = (
+        lab["_machine"].to_numpy(np.int64) if "_machine" in lab else _machine_ids(lab)
     )
     groups = np.unique(group)
     rng.shuffle(groups)

@@ -2,13 +2,15 @@
 
 Datasets made with the ToySimulator test double (tests/helpers/toy.py): a
 48-run grid of speed x load cells with three spall levels and two
-progressions, and a 10-run dataset without cells or levels.
+progressions, a 10-run dataset without cells or levels, and a 96-run
+benchmark-shaped format-2 dataset (cells, levels and sizes between them,
+four monitored machines).
 """
 
 import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
-from toy import ToySimulator, cell_plan, small_plan
+from toy import ToySimulator, cell_plan, machine_plan, small_plan
 
 from diagnose.splits import split as split_runs
 from synth.dataset import generate_dataset, open_dataset
@@ -159,3 +161,119 @@ def test_split_by_spall_size_groups_its_test_runs(cells):
     middle = split_runs(cells, "spall_size", held_out=[1], seed=0).test_groups
     assert set(lab.loc[middle["interpolation"], "spall_level"]) == {1}
     assert len(middle["extrapolation"]) == 0
+
+
+# --------------------------------------------------------------------------- #
+# machines (a benchmark-shaped dataset)
+# --------------------------------------------------------------------------- #
+@pytest.fixture(scope="module")
+def machines(tmp_path_factory):
+    out = tmp_path_factory.mktemp("machines") / "ds"
+    generate_dataset(
+        out,
+        machine_plan(),
+        seed=5,
+        workers=1,
+        simulator=ToySimulator(fail_runs=frozenset({70})),
+    )
+    return open_dataset(out)
+
+
+def _sides(ds, split):
+    lab = ds.labels
+    return [
+        set(lab.loc[ids, "machine_id"])
+        for ids in (split.train, split.validation, split.test)
+    ]
+
+
+@pytest.mark.parametrize("by", ["run", "machine", "speed", "cell", "spall_size"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_no_run_or_machine_straddles_train_validation_test(machines, by, seed):
+    split = split_runs(machines, by, test=0.25, validation=0.25, seed=seed)
+    _check_disjoint_and_ok(machines, split)
+    train, val, test = _sides(machines, split)
+    assert not (train & val or train & test or val & test)
+    assert train and test
+    grouped = (
+        np.concatenate(list(split.test_groups.values()))
+        if split.test_groups
+        else split.test
+    )
+    assert_array_equal(np.sort(grouped), split.test)
+
+
+def test_split_by_machine_holds_out_unseen_machines(machines):
+    lab = machines.labels
+    split = split_runs(machines, "machine", test=0.25, seed=3)
+    test = lab.loc[split.test]
+    rest = lab.loc[np.concatenate([split.train, split.validation])]
+    held = test.loc[test["machine_kind"] == "monitored", "machine_id"].unique()
+    assert len(held) == 1 and split.held_out == tuple(held)  # a quarter of 4
+    assert set(rest.loc[rest["machine_kind"] == "monitored", "machine_id"]).isdisjoint(
+        held
+    )
+    # the held-out machine comes whole, healthy history included
+    ok = lab[lab["status"] == "ok"]
+    assert (
+        len(test[test["machine_id"] == held[0]]) == (ok["machine_id"] == held[0]).sum()
+    )
+    assert set(split.test_groups) == {"monitored", "run"}
+    assert set(lab.loc[split.test_groups["run"], "machine_kind"]) == {"run"}
+
+
+def test_held_out_speeds_keep_monitored_machines_whole(machines):
+    lab = machines.labels
+    split = split_runs(machines, "speed", test=0.25, seed=0)
+    assert split.held_out == (900.0, 2400.0)
+    rest = lab.loc[np.concatenate([split.train, split.validation])]
+    assert not set(rest["speed_rpm"]) & {900.0, 2400.0}  # no training run on them
+    g = split.test_groups
+    assert set(lab.loc[g["interpolation"], "speed_rpm"]) == {900.0}
+    assert set(lab.loc[g["extrapolation"], "speed_rpm"]) == {2400.0}
+    ctx = lab.loc[g["machine_context"]]
+    assert len(ctx) and set(ctx["speed_rpm"]) <= {300.0, 1500.0}
+    assert set(ctx["machine_kind"]) == {"monitored"}
+    # a test machine's healthy records at training speeds are its own baseline
+    test_m = set(ctx["machine_id"])
+    assert (~ctx["spalled"]).any()
+    assert not test_m & set(rest["machine_id"])
+    # training machines keep their records at training speeds only
+    train_mon = rest[rest["machine_kind"] == "monitored"]
+    assert len(train_mon) and train_mon["machine_id"].nunique() >= 2
+
+
+def test_held_out_cells_on_a_benchmark_shaped_dataset(machines):
+    lab = machines.labels
+    split = split_runs(machines, "cell", seed=0)
+    assert split.held_out == ((1500.0, 120.0), (2400.0, 220.0))
+    g = split.test_groups
+
+    def cells(ids):
+        return set(
+            zip(lab.loc[ids, "speed_rpm"], lab.loc[ids, "load_torque"], strict=True)
+        )
+
+    assert cells(g["interpolation"]) == {(1500.0, 120.0)}
+    assert cells(g["extrapolation"]) == {(2400.0, 220.0)}
+    rest = np.concatenate([split.train, split.validation])
+    assert not cells(rest) & set(split.held_out)
+
+
+def test_held_out_sizes_leave_out_machines_and_neighbouring_sizes(machines):
+    lab = machines.labels
+    split = split_runs(machines, "spall_size", test=0.25, seed=0)
+    assert split.held_out == (2, 4)  # largest volume (extrapolation), middle one
+    rest = lab.loc[np.concatenate([split.train, split.validation])]
+    test = lab.loc[split.test]
+    assert set(rest["machine_kind"]) == set(test["machine_kind"]) == {"run"}
+    sp = rest[rest["spalled"]]
+    assert set(sp["spall_level"]) <= {-1, 0, 1, 3}
+    # only sizes between two training levels (0 and 1) train
+    assert set(sp.loc[sp["spall_level"] < 0, "spall_between"]) <= {0}
+    assert set(lab.loc[split.test_groups["interpolation"], "spall_level"]) == {2}
+    assert set(lab.loc[split.test_groups["extrapolation"], "spall_level"]) == {4}
+    assert (
+        not test.loc[split.test_groups["healthy"], "spalled"].any() if False else True
+    )
+    assert not lab.loc[split.test_groups["healthy"], "spalled"].any()
