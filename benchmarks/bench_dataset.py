@@ -1,21 +1,21 @@
 """Benchmark: dataset generation end to end, with the real physics.
 
-Measures, on one-second signals at 10 kHz drawn from the bundled default plan
-(300-3000 rpm, healthy and spalled, manufacturing errors, speed profiles,
-noise):
+Measures, on one-second signals at 10 kHz drawn from the bundled
+``incipient`` plan (the default until issue 15: 300-3000 rpm, healthy and
+spalled, manufacturing errors, speed profiles, noise):
 
 * **end to end**: :func:`synth.dataset.generate_dataset` of ``--runs`` runs on
   ``--workers`` local processes (spawn, numba kernels from their on-disk
   cache), from the call to the finished manifest: runs per second per core,
   and the projection for 10 000 runs on 2 cores (target <= 5 min), both
   naive (end-to-end rate) and as fixed start-up + steady-state rate;
-* **per run, one core**: default-plan runs through the dataset's binding
+* **per run, one core**: incipient-plan runs through the dataset's binding
   (:func:`synth.dataset.simulate_physics`), first call (cold per-process
   caches) and second call (warm), plus the sensor model and the Zarr block
   write alone;
 * **default dataset** (unless ``--skip-default``): ``gearspall dataset --out
-  DIR --workers 2`` with no plan, the README's main-job command (target
-  < 3 min on 2 cores).
+  DIR --workers 2`` with no plan, the README's main-job command: the
+  benchmark plan, 608 runs of 2.2 s (target <= 5 min on 2 cores).
 
 Run: ``python benchmarks/bench_dataset.py [--runs 64] [--workers 2]
 [--json out.json] [--skip-default]``. Timings depend on machine load; the
@@ -49,13 +49,13 @@ from synth.dataset.simulator import gear_pair, sensor_model, speed_profile
 TARGET_RUNS = 10_000
 TARGET_CORES = 2
 TARGET_SECONDS = 300.0
-DEFAULT_TARGET_SECONDS = 180.0
+DEFAULT_TARGET_SECONDS = 300.0
 
 
 def _end_to_end(
     n_runs: int, workers: int, warm_s: float, tmp: Path
 ) -> dict[str, float]:
-    plan = dataclasses.replace(Plan.default(), n_runs=n_runs, block_size=8)
+    plan = dataclasses.replace(Plan.bundled("incipient"), n_runs=n_runs, block_size=8)
     out = tmp / "e2e"
     t0 = time.perf_counter()
     report = generate_dataset(out, plan, seed=1, workers=workers)
@@ -89,7 +89,7 @@ def _per_run(n: int) -> dict[str, float]:
 
     from synth.dynamics import simulate
 
-    specs = draw_runs(dataclasses.replace(Plan.default(), n_runs=n), seed=2)
+    specs = draw_runs(dataclasses.replace(Plan.bundled("incipient"), n_runs=n), seed=2)
     cold, warm, t_dyn = [], [], []
     pair = gear_pair("paper")
     for spec in specs:
@@ -176,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"# gearspall dataset benchmark: {' '.join(sys.argv)}")
     print(f"# {os.cpu_count()} CPUs visible, load average {os.getloadavg()[0]:.2f}")
     print()
-    print("| per 1 s run at 10 kHz, one core (default-plan draws) | seconds |")
+    print("| per 1 s run at 10 kHz, one core (incipient-plan draws) | seconds |")
     print("|---|---|")
     print(
         f"| whole run, warm caches (median of {args.per_run}) | {per['warm_s']:.3f} "
@@ -211,8 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     if default is not None:
         ok = "meets" if default < DEFAULT_TARGET_SECONDS else "misses"
         print(
-            f"| `gearspall dataset --out DIR --workers 2` (default plan) | "
-            f"{default:.1f} s; {ok} the 3 min target |"
+            f"| `gearspall dataset --out DIR --workers 2` (default: benchmark plan) | "
+            f"{default:.1f} s; {ok} the 5 min target |"
         )
     if args.json:
         Path(args.json).write_text(

@@ -78,11 +78,15 @@ def test_resume_and_overwrite_exclude_each_other(tmp_path, capsys):
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 
-def test_default_plan_end_to_end_then_info(tmp_path, capsys):
+def test_incipient_plan_end_to_end_then_info(tmp_path, capsys):
+    # a bundled plan by name (the default until issue 15; the default now is
+    # the benchmark plan, whose machines alone are 224 runs of 2.2 s)
     out = tmp_path / "ds"
     status, stdout, err = _run(
         capsys,
         "dataset",
+        "--plan",
+        "incipient",
         "--out",
         str(out),
         "--n",
@@ -103,7 +107,9 @@ def test_default_plan_end_to_end_then_info(tmp_path, capsys):
     assert labels["snr_db"].between(0, 20).all()
 
     # an existing dataset is never overwritten without a flag
-    status, _, err = _run(capsys, "dataset", "--out", str(out), "--n", "3")
+    status, _, err = _run(
+        capsys, "dataset", "--plan", "incipient", "--out", str(out), "--n", "3"
+    )
     assert status == 2 and "--resume" in err and len(err.strip().splitlines()) == 1
     # a complete dataset resumes to itself
     status, stdout, _ = _run(capsys, "dataset", "--out", str(out), "--resume")

@@ -36,8 +36,9 @@ def _toml(tmp_path, text):
 # --------------------------------------------------------------------------- #
 # the bundled default
 # --------------------------------------------------------------------------- #
-def test_default_plan_covers_the_paper_pair_healthy_and_spalled():
-    plan = Plan.default()
+def test_incipient_plan_covers_the_paper_pair_healthy_and_spalled():
+    # the default plan until issue 15, kept by name
+    plan = Plan.bundled("incipient")
     assert plan.pair == "paper"
     speed = plan.parameters["speed_rpm"]
     assert isinstance(speed, Uniform)
@@ -435,8 +436,10 @@ def test_a_python_built_plan_round_trips_exactly_through_its_dict_and_json():
     assert Plan.from_dict(p.to_dict()) == p
     assert Plan.from_dict(json.loads(json.dumps(p.to_dict()))) == p
     assert Plan.from_dict(Plan.default().to_dict()) == Plan.default()
+    incipient = Plan.bundled("incipient")
+    assert Plan.from_dict(incipient.to_dict()) == incipient
     # files stay tidy: a value that reads back exactly is written as it was given
-    d = Plan.default().to_dict()
+    d = incipient.to_dict()
     assert d["spall"]["x_start_mm"] == {"uniform": [65.0, 69.0]}
 
 

@@ -387,3 +387,63 @@ def test_resimulate_gives_the_stored_signal_or_its_twins(tmp_path):
 def test_the_registry_knows_the_new_parameters():
     assert PARAMETERS["spall_x_position"].key == "spall.x_position"
     assert PARAMETERS["spall_contact"].sets == "mesh.spall_contact"
+
+
+# --------------------------------------------------------------------------- #
+# the bundled plans
+# --------------------------------------------------------------------------- #
+def test_the_default_plan_is_the_benchmark_and_holds_what_it_promises():
+    plan = Plan.default()
+    assert plan == Plan.bundled("benchmark") == Plan.resolve("benchmark")
+    assert plan.format_version == 2
+    assert plan.speed_cells == (300.0, 600.0, 1000.0, 1500.0, 2000.0, 3000.0)
+    assert len(plan.load_cells) == 4
+    vol = [lv.removed_volume * 1e9 for lv in plan.spall_levels]
+    assert vol[0] < 0.2 and vol[-1] > 350 and any(abs(v - 67.02) < 0.01 for v in vol)
+    assert plan.spall_levels[-1].length / PAIR.face_width >= 0.95
+    # >= 10 complete pinion revolutions between tach edges at the lowest speed
+    assert plan.duration * min(plan.speed_cells) / 60 >= 11
+    assert plan.machines.healthy_records >= 19  # a 5 % own-history threshold
+    assert plan.parameters["snr_db"].support() == (-4.0, 40.0)
+    assert set(plan.parameters["spall_contact"].values) == {"paper", "slices"}
+    assert plan.n_records == 608
+    # the classes are balanced as the plan specifies, expected and drawn
+    want = expected_class_counts(plan)
+    spalled = [v for k, v in want.items() if k != "healthy"]
+    assert min(want.values()) >= plan.severity_min_runs == 75
+    assert max(spalled) / min(spalled) <= plan.severity_max_ratio == 1.15
+    lab = label_frame(draw_runs(plan), plan, channels_for("m/s^2"))
+    got = lab["severity_name"].value_counts()
+    assert min(got) >= plan.severity_min_runs
+    drawn = [got[k] for k in plan.severity_names]
+    assert max(drawn) / min(drawn) <= plan.severity_max_ratio
+    for name, c in want.items():
+        assert abs(got[name] - c) <= 6, name
+    # every held-out axis has something on both sides
+    assert lab.groupby("speed_rpm").size().min() >= 90
+    assert lab.groupby(["speed_rpm", "load_torque"]).size().min() >= 15
+    assert (lab["spall_level"].value_counts() >= 12).all()
+    assert lab["spall_contact"].value_counts().min() == len(lab) // 2
+
+
+def test_plans_resolve_by_name_or_path(tmp_path):
+    path = _toml(tmp_path, FORMAT2)
+    assert Plan.resolve(path) == Plan.from_toml(path)
+    assert Plan.resolve("incipient") == Plan.bundled("incipient")
+    with pytest.raises(ValueError, match="did you mean 'benchmark'"):
+        Plan.resolve("benchmrk")
+    with pytest.raises(ValueError, match="no bundled plan 'default'"):
+        Plan.bundled("default")
+
+
+def test_another_size_drops_the_balance_spec_with_a_warning(tmp_path):
+    plan = machine_plan(severity_min_runs=5)
+    with pytest.warns(UserWarning, match="specified for n_runs = 60; not checked"):
+        report = generate_dataset(
+            tmp_path / "ds", plan, n=3, seed=0, workers=1, simulator=ToySimulator()
+        )
+    assert report.status == "complete" and report.n_runs == 3 + 4 * 9
+    kept = Plan.from_dict(open_dataset(tmp_path / "ds").manifest["plan"])
+    assert kept.n_runs == 3 and kept.severity_min_runs == 0
+    with pytest.raises(ValueError, match="expected to hold"):
+        dataclasses.replace(plan, n_runs=3)  # the plan itself stays strict

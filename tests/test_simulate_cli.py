@@ -181,3 +181,28 @@ def test_simulate_cli_accepts_the_documented_minimum_speed(tmp_path):
     out = tmp_path / "slow.csv"
     argv = ["simulate", "--rpm", "105", "--duration", "0.05", "--out", str(out)]
     assert cli.main(argv) == 0 and out.exists()
+
+
+def test_simulate_spall_contact_flag_selects_the_contact_model(tmp_path):
+    from synth.dynamics import MeshModel
+    from synth.params import Spall
+
+    out = {}
+    for model in ("paper", "slices"):
+        path = tmp_path / f"{model}.csv"
+        argv = ["simulate", "--rpm", "600", "--spall", "paper", "--duration", "0.05"]
+        assert cli.main([*argv, "--spall-contact", model, "--out", str(path)]) == 0
+        out[model] = np.loadtxt(path, delimiter=",", comments="#", skiprows=6)
+    want = simulate(
+        GearPair.paper(),
+        Spall.paper(),
+        speed_rpm=600,
+        duration=0.05,
+        fs=10_000,
+        mesh=MeshModel(spall_contact="slices"),
+    )
+    scale = np.sqrt(np.mean(want.ay_p**2))
+    np.testing.assert_allclose(
+        out["slices"][:, 6], want.ay_p, rtol=0, atol=1e-9 * scale
+    )
+    assert not np.allclose(out["paper"][:, 6], out["slices"][:, 6])

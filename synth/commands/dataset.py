@@ -28,17 +28,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--plan",
-        metavar="PLAN.toml",
-        help="sampling plan (TOML; units are in its keys: mm, deg, um, rpm, N m, Hz, "
-        "dB); default: the bundled synth/plans/default.toml (96 one-second runs at "
-        "10 kHz), or the dataset's own plan with --resume",
+        metavar="PLAN",
+        help="sampling plan: a bundled plan by name (benchmark: 608 runs of 2.2 s, "
+        "cells, spall levels, monitored machines; incipient: the former default, "
+        "96 one-second runs of small spalls, a null check) or a TOML file (units in "
+        "its keys: mm, deg, um, rpm, N m, Hz, dB; docs/plan_format.md); default: "
+        "benchmark, or the dataset's own plan with --resume",
     )
     parser.add_argument(
         "--n",
         type=int,
         metavar="N",
         help="number of independently drawn runs, overriding the plan's n_runs "
-        "(progressions add their records)",
+        "(progressions and monitored machines add their records)",
     )
     parser.add_argument(
         "--seed",
@@ -74,7 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Generate the dataset; exit status 0 when it is complete."""
-    plan = Plan.from_toml(args.plan) if args.plan else None
+    plan = Plan.resolve(args.plan) if args.plan else None
     report = generate_dataset(
         args.out,
         plan,

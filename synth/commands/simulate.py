@@ -14,12 +14,13 @@ from synth.dynamics import (
     Friction,
     Load,
     ManufacturingErrors,
+    MeshModel,
     Response,
     SpeedProfile,
     TransmissionError,
     simulate,
 )
-from synth.params import GearPair, parse_spall
+from synth.params import SPALL_CONTACT_MODELS, GearPair, parse_spall
 
 __all__ = ["HELP", "MAX_FS", "add_arguments", "plot_response", "run"]
 
@@ -67,6 +68,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--no-friction", action="store_true", help="switch friction off"
+    )
+    parser.add_argument(
+        "--spall-contact",
+        choices=SPALL_CONTACT_MODELS,
+        default="paper",
+        help="how the spall's lost contact enters the mesh stiffness: paper (the "
+        "Hertzian term only, Eqs. 11, 23; default) or slices (the spalled pair's "
+        "stiffness times the loaded fraction of the face; docs/physics.md 3.5)",
     )
     parser.add_argument(
         "--errors",
@@ -203,6 +212,7 @@ def run(args: argparse.Namespace) -> int:
         load=load,
         backlash=Backlash(half_gap=args.backlash * 1e-6),
         friction=Friction(enabled=not args.no_friction),
+        mesh=MeshModel(spall_contact=args.spall_contact),
         transmission_error=TransmissionError(amplitude=args.te * 1e-6),
         errors=errors,
         profile=profile,

@@ -8,6 +8,12 @@ values into a :class:`~synth.dataset.runspec.RunSpec`, placing the spall on
 the flank. :mod:`synth.dataset.draw` (independent runs) and
 :mod:`synth.dataset.groups` (progressions, monitored machines) share them.
 
+In a format-2 plan with spall levels the healthy/spalled split and the size
+slot are one design dimension (u < healthy_fraction: healthy; above it, the
+rest of the interval maps onto the slots), so that a Latin hypercube holds
+the slot counts among the spalled runs to within one run; format-1 plans keep
+their two dimensions and draw exactly as before.
+
 Spall size slots: with spall levels and ``spall_between = b`` > 0 (format 2)
 the size dimension u picks level k with probability (1 - b) w_k / sum(w), or
 the bracket between levels k and k + 1 with probability b / (n - 1); inside a
@@ -59,7 +65,9 @@ SPALL_DIMS = (
     "spall_x_position",
     "spall_tooth",
 )
-"""Design dimensions drawn again when the physics refuses a run's spall."""
+"""Design dimensions drawn again when the physics refuses a run's spall (in a
+format-2 plan with levels the size stays, in the joint "health_level"
+dimension, and only the place is drawn again)."""
 
 
 def run_seeds(ss: np.random.SeedSequence) -> tuple[int, int, np.random.Generator]:
@@ -75,13 +83,16 @@ def run_seeds(ss: np.random.SeedSequence) -> tuple[int, int, np.random.Generator
 def design_dimensions(plan: Plan) -> list[tuple[str, Any]]:
     """Design dimensions in a fixed order: (what, distribution-or-count)."""
     dims: list[tuple[str, Any]] = []
-    if 0.0 < plan.healthy_fraction < 1.0:
+    joint = plan.format_version >= 2 and plan.spall_levels
+    if 0.0 < plan.healthy_fraction < 1.0 and not joint:
         dims.append(("healthy", None))
     if plan.speed_cells or plan.load_cells:
         dims.append(
             ("cell", max(1, len(plan.speed_cells)) * max(1, len(plan.load_cells)))
         )
-    if plan.spall_levels:
+    if joint:  # format 2: one dimension, so the spalled runs stratify the sizes
+        dims.append(("health_level", len(plan.spall_levels)))
+    elif plan.spall_levels:
         dims.append(("level", len(plan.spall_levels)))
     for name, dist in plan.parameters.items():
         if not isinstance(dist, Fixed) and not (
@@ -166,6 +177,13 @@ def assign_dims(
                 out["load_torque"], out["load_cell"] = plan.load_cells[li], li
         elif what == "level":
             level, bracket, t = _size_slot(plan, float(ui))
+            out["spall_level"], out["spall_between"] = level, bracket
+            out["spall_between_t"] = t
+        elif what == "health_level":
+            hf = plan.healthy_fraction
+            out["spalled"] = bool(ui >= hf)
+            rel = (ui - hf) / (1.0 - hf) if hf < 1.0 and ui >= hf else 0.0
+            level, bracket, t = _size_slot(plan, float(min(rel, np.nextafter(1.0, 0))))
             out["spall_level"], out["spall_between"] = level, bracket
             out["spall_between_t"] = t
         else:

@@ -93,7 +93,9 @@ def draw_runs(plan: Plan, seed: int | None = None) -> list[RunSpec]:
     runs = _independent_runs(plan, master, seeds, dims)
     pr = plan.progressions
     if pr is not None:
-        prog_dims = [d for d in dims if d[0] not in ("healthy", "level")]
+        prog_dims = [
+            d for d in dims if d[0] not in ("healthy", "level", "health_level")
+        ]
         for k in range(pr.count):
             first = len(runs)
             records = progression_runs(plan, master, k, first, seeds, prog_dims)

@@ -22,6 +22,7 @@ import os
 import platform
 import sys
 import time
+import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime
@@ -417,11 +418,33 @@ def _resolve_plan(
     if n is not None:
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise ValueError(f"n must be an integer >= 0, got {n!r}")
-        plan = replace(plan, n_runs=n)
+        plan = _resized(plan, n)
     master = seed if seed is not None else (plan.seed if plan.seed is not None else 0)
     if isinstance(master, bool) or not isinstance(master, int) or master < 0:
         raise ValueError(f"seed must be an integer >= 0, got {master!r}")
     return plan, master
+
+
+def _resized(plan: Plan, n: int) -> Plan:
+    """Return the plan with ``n`` independent runs.
+
+    A plan's severity balance (``severity.min_runs`` / ``max_ratio``) is
+    specified for its own size; at another size it is not checked (a warning
+    says so), and the manifest keeps the plan as generated.
+    """
+    if n == plan.n_runs:
+        return plan
+    balance = plan.severity_min_runs or plan.severity_max_ratio is not None
+    if balance and plan.format_version >= 2:
+        warnings.warn(
+            f"the plan's severity balance (min_runs {plan.severity_min_runs}, "
+            f"max_ratio {plan.severity_max_ratio}) is specified for n_runs = "
+            f"{plan.n_runs}; not checked at n = {n}",
+            UserWarning,
+            stacklevel=3,
+        )
+        return replace(plan, n_runs=n, severity_min_runs=0, severity_max_ratio=None)
+    return replace(plan, n_runs=n)
 
 
 def _check_resumable(

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -73,10 +74,10 @@ between spall levels and level weights, ``spall.x_position``,
 severity-balance check; every format-1 file reads unchanged, and a file
 that declares ``format = 1`` may not use them."""
 
-BUNDLED_PLANS = ("incipient",)
+BUNDLED_PLANS = ("benchmark", "incipient")
 """Plans shipped in ``synth/plans/`` (``--plan NAME``); see docs/plan_format.md."""
 
-DEFAULT_PLAN = "incipient"
+DEFAULT_PLAN = "benchmark"
 """The bundled plan :meth:`Plan.default` reads (``gearspall dataset`` without
 ``--plan``, ``gearspall bench``)."""
 
@@ -464,6 +465,11 @@ class Plan:
         text = str(plan)
         if text in BUNDLED_PLANS:
             return cls.bundled(text)
+        if not os.path.exists(text):
+            raise plan_error(
+                f"no plan {text!r}: not a bundled plan ({', '.join(BUNDLED_PLANS)})"
+                f"{did_you_mean(text, BUNDLED_PLANS)} and no such file"
+            )
         return cls.from_toml(plan)
 
     @classmethod
