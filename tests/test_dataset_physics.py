@@ -144,3 +144,58 @@ def test_physics_simulator_declares_its_channels():
     assert out.units == tuple(units) and out.signals.dtype == np.float32
     assert out.signals.shape == (5, 500)
     assert math.isfinite(float(out.signals.std()))
+
+
+def test_a_format2_machine_with_the_slice_model_and_its_twins():
+    # a monitored machine (2 healthy, 2 spalled records) at a flank-relative
+    # position, the slice contact model, the largest benchmark size
+    from synth.dataset import Machines, SpallSize, twin_spec
+
+    plan = Plan(
+        n_runs=0,
+        duration=0.2,
+        fs=10_000.0,
+        block_size=2,
+        speed_cells=(600.0, 1500.0),
+        load_cells=(220.0,),
+        machines=Machines(
+            count=1,
+            healthy_records=2,
+            spalled_records=2,
+            start=SpallSize(width=4e-3, length=16e-3, depth=2e-3),
+            end=SpallSize(width=10e-3, length=19.5e-3, depth=4e-3),
+        ),
+        parameters={
+            "spall_x_position": Fixed(value=0.5),
+            "spall_contact": Fixed(value="slices"),
+            "snr_db": Fixed(value=20.0),
+            "eccentricity_pinion": Fixed(value=8e-6),
+        },
+    )
+    runs = draw_runs(plan, seed=4)
+    assert {r.machine_id for r in runs} == {0} and [r.spalled for r in runs] == [
+        False, False, True, True,
+    ]  # fmt: skip
+    spec = runs[-1]
+    assert spec.spall_width == 10e-3 and spec.spall_contact == "slices"
+    stored = simulate_physics(spec, rng=np.random.default_rng(spec.seed)).signals
+    assert_array_equal(resimulate(spec), stored)
+    clean = resimulate(spec, noise=False)
+    healthy = resimulate(spec, spall=False, noise=False)
+    twin = twin_spec(spec, spall=False, noise=False)
+    assert_array_equal(
+        healthy, simulate_physics(twin, rng=np.random.default_rng(twin.seed)).signals
+    )
+    # the slice model's largest spall is a large share of the signal
+    d = clean[:4].astype(np.float64) - healthy[:4]
+    share = np.sum(d**2) / np.sum(
+        (clean[:4] - clean[:4].mean(axis=1, keepdims=True)) ** 2
+    )
+    paper = dataclasses.replace(spec, spall_contact="paper", snr_db=math.inf)
+    p = simulate_physics(paper, rng=np.random.default_rng(0)).signals[:4]
+    share_paper = np.sum((p.astype(np.float64) - healthy[:4]) ** 2) / np.sum(
+        (p - p.mean(axis=1, keepdims=True)) ** 2
+    )
+    # measured: -4.9 dB of the signal (slices) against -10.9 dB (paper model)
+    assert share > 3 * share_paper
+    assert 10 * math.log10(share) > -8
