@@ -281,3 +281,97 @@ def test_the_score_is_still_importable_from_baseline():
     ]:
         assert getattr(diagnose.baseline, name) is obj
         assert name in diagnose.baseline.__all__
+
+
+# --- thresholds for a stated false-alarm rate; 3-D input with a tach --------------
+
+from machines import machine, runs  # noqa: E402
+from scipy.stats import betabinom  # noqa: E402
+
+from diagnose.baseline import STATISTICS  # noqa: E402
+from diagnose.thresholds import conformal_threshold  # noqa: E402
+
+
+def test_false_alarm_threshold_is_the_order_statistic_of_the_combined_score(rng):
+    X = np.stack([healthy(rng, n=20_000) for _ in range(19)])
+    det = _detector(false_alarm=0.05).fit(X)
+    scores = det.score_shafts(X)
+    z = (scores - scores.mean(axis=0)) / scores.std(axis=0, ddof=1)
+    assert_allclose(det.z_threshold_, conformal_threshold(z.max(axis=1), 0.05))
+    assert_allclose(
+        det.threshold_, det.healthy_mean_ + det.z_threshold_ * det.healthy_std_
+    )
+    # with 19 runs the threshold is the largest healthy statistic: none flagged
+    assert det.predict(X).sum() == 0
+
+
+def test_false_alarm_refuses_too_few_healthy_runs(rng):
+    X = np.stack([healthy(rng, n=5000) for _ in range(18)])
+    with pytest.raises(ValueError, match=r"18 healthy runs cannot calibrate .* 19"):
+        _detector(false_alarm=0.05).fit(X)
+    with pytest.raises(ValueError, match="false_alarm must be a number in"):
+        _detector(false_alarm=5).fit(X)
+
+
+def test_false_alarms_on_fresh_healthy_signals_within_the_beta_binomial_interval(rng):
+    # one calibration on 39 healthy signals, 300 fresh ones: the count of false
+    # alarms is BetaBin(300; 2, 38) under the order-statistic guarantee (5 %)
+    n_cal, m = 39, 300
+    det = _detector(false_alarm=0.05).fit(
+        np.stack([healthy(rng, n=10_000) for _ in range(n_cal)])
+    )
+    hits = det.predict(np.stack([healthy(rng, n=10_000) for _ in range(m)])).sum()
+    lo, hi = betabinom.interval(0.999, m, 2, 38)
+    assert lo <= hits <= hi
+
+
+def test_statistic_must_be_known(rng):
+    with pytest.raises(ValueError, match="statistic must be one of"):
+        _detector(statistic="kurtosis").fit(np.stack([healthy(rng, n=5000)] * 2))
+    assert STATISTICS == ("sidebands", "localisation")
+
+
+@pytest.fixture(scope="module")
+def tracked_runs():
+    """Three lightly marked machines at 600/900 rpm: 30 healthy, 9 spalled runs."""
+    rng = np.random.default_rng(5)
+    ms = [machine(k) | {"mark_depth": 0.05} for k in range(3)]
+    specs = [{"m": ms[k % 3], "rpm": (600.0, 900.0)[k % 2], "snr_db": 20.0}
+             for k in range(39)]  # fmt: skip
+    for s in specs[30:]:
+        s["spall"] = 0.4
+    X = runs(specs, rng)
+    return X[:30], X[30:]
+
+
+@pytest.mark.parametrize("statistic", STATISTICS)
+def test_3d_input_with_a_tach_scores_every_channel_and_shaft(tracked_runs, statistic):
+    H, S = tracked_runs
+    det = PhysicsDetector(
+        fs=FS, z_pinion=ZP, z_gear=ZG, channels=("ax", "ay", "tach"), tach="tach",
+        statistic=statistic, false_alarm=0.05,
+    ).fit(H)  # fmt: skip
+    assert det.score_shafts(S).shape == (9, 2, 2)
+    assert det.healthy_mean_.shape == (2, 2)
+    assert det.channel_names_ == ("ax", "ay")
+    assert det.predict(H).sum() <= 1  # the calibration runs themselves
+    assert det.predict(S).mean() >= 0.8  # a deep dip on the pinion
+    assert set(det.suspect_shaft(S)) == {"pinion"}
+
+
+def test_3d_localisation_matches_the_constant_speed_one_at_constant_speed(rng):
+    # without speed variation, the tach-resampled and the nominal-speed pinion
+    # TSA agree, and so do their localisation scores (the gear's TSAs average
+    # different revolutions: the tach's first edge is not at t = 0)
+    t = np.arange(30_000) / FS
+    theta = 2 * np.pi * 10.0 * t
+    x = localized_fault(rng, shaft="pinion", depth=0.5, n=30_000, noise=0.0)
+    from synth.sensor import tach_signal
+
+    X3 = np.stack([x, tach_signal(theta)])[None]
+    kw = {"fs": FS, "z_pinion": ZP, "z_gear": ZG, "statistic": "localisation"}
+    tracked = PhysicsDetector(**kw, tach=1).fit(np.repeat(X3, 2, axis=0))
+    flat = PhysicsDetector(**kw, rpm=600.0, speed_tolerance=0.0).fit(np.stack([x, x]))
+    assert_allclose(
+        tracked.score_shafts(X3)[0, 0, 0], flat.score_shafts(x[None])[0, 0], atol=0.05
+    )

@@ -176,3 +176,141 @@ def test_sklearn_contract(estimator, check):
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", ".*signal-shaft pair", UserWarning)
         check(estimator)
+
+
+# --- several channels and a tach (3-D input) ------------------------------------
+
+import machines  # noqa: E402
+
+from diagnose.features import (  # noqa: E402
+    CHANNEL_FEATURES,
+    LOCALISATION_FEATURES,
+    tracked_gear_features,
+)
+from synth.sensor import tach_signal  # noqa: E402
+
+NAMES3 = ("ax", "ay", "tach")
+
+
+def ramp_run(f0, f1, n=30_000, m=0.3):
+    """Two channels of an AM mesh signal locked to the pinion angle, and its tach."""
+    t = np.arange(n) / FS
+    theta = 2 * np.pi * (f0 * t + 0.5 * (f1 - f0) / t[-1] * t**2)
+    x = np.cos(ZP * theta) * (1 + m * np.cos(theta))
+    return np.stack([x, 0.5 * x, tach_signal(theta)])
+
+
+def test_3d_feature_names_per_channel_without_the_tach():
+    X = ramp_run(10.0, 10.0)[None]
+    gf = GearFeatures(fs=FS, channels=NAMES3, tach="tach").fit(X)
+    names = list(gf.get_feature_names_out())
+    assert len(names) == 2 * len(CHANNEL_FEATURES) == gf.transform(X).shape[1]
+    assert names[0] == "ax__rms"
+    assert "ay__pinion_tsa_fm4" in names
+    assert "ay__gear_tsa_loc" in names
+    assert not any(n.startswith("tach__") for n in names)
+    assert gf.channel_names_ == ("ax", "ay")
+    assert CHANNEL_FEATURES[-2:] == LOCALISATION_FEATURES
+
+
+def test_tach_features_of_a_ramped_run_equal_the_constant_speed_ones():
+    # the same pinion-locked signal at 600 rpm and on a 540 -> 660 rpm ramp:
+    # order-tracked, its TSA and its order-domain sideband fractions agree
+    const, ramp = ramp_run(10.0, 10.0), ramp_run(9.0, 11.0)
+    gf = GearFeatures(fs=FS, channels=NAMES3, tach="tach")
+    both = gf.fit_transform(np.stack([const, ramp]))
+    names = list(gf.get_feature_names_out())
+    for name in ("ax__pinion_tsa_rms", "ax__pinion_tsa_si", "ay__pinion_tsa_fm0",
+                 "ax__pinion_sideband_fraction", "ax__mesh_power_fraction"):  # fmt: skip
+        j = names.index(name)
+        assert_allclose(both[1, j], both[0, j], rtol=5e-3, err_msg=name)
+    # AM sidebands m/2 each: SI = m/2, sideband power (m^2/4)/(1/2 + m^2/4)
+    assert_allclose(both[0, names.index("ax__pinion_tsa_si")], 0.15, rtol=2e-3)
+    assert_allclose(
+        both[:, names.index("ax__pinion_sideband_fraction")], 0.0225 / 0.5225, rtol=1e-3
+    )
+    # at a constant nominal speed (no tach) the ramp smears the lines: the
+    # same features are off by more than half their value
+    flat = GearFeatures(fs=FS, rpm=600.0).fit_transform(ramp[:1])[0]
+    sb = 0.0225 / 0.5225
+    assert abs(flat[col("pinion_sideband_fraction")] - sb) > 0.5 * sb
+    assert abs(flat[col("pinion_tsa_si")] - 0.15) > 0.3 * 0.15
+
+
+def test_3d_without_tach_is_2d_per_channel():
+    x = np.stack([mesh(600.0, m=0.2), mesh(600.0, m=0.1, phase=1.0)])
+    X3 = x[None]  # one run, two channels, no tach
+    out3 = GearFeatures(fs=FS, channels=("a", "b"), rpm=600.0).fit_transform(X3)
+    out2 = GearFeatures(fs=FS, rpm=600.0).fit_transform(x)
+    n = len(CHANNEL_FEATURES)
+    for c in range(2):
+        assert_allclose(
+            out3[0, c * n : c * n + len(FEATURE_NAMES)], out2[c], rtol=1e-12
+        )
+
+
+def test_tracked_function_matches_the_transformer():
+    r = ramp_run(9.0, 11.0)
+    direct = tracked_gear_features(r[:2], r[2], FS, z_pinion=ZP, z_gear=ZG)
+    via = GearFeatures(fs=FS, z_pinion=ZP, z_gear=ZG, channels=NAMES3, tach=2)
+    assert_allclose(via.fit_transform(r[None])[0], direct.ravel(), rtol=1e-12)
+
+
+def test_localisation_feature_rises_with_a_local_dip(rng):
+    m = machines.machine(0) | {"mark_depth": 0.0}
+    healthy = machines.run(m, rpm=600.0, rng=rng, snr_db=30.0)
+    spalled = machines.run(m, rpm=600.0, rng=rng, snr_db=30.0, spall=0.3)
+    gf = GearFeatures(fs=FS, channels=NAMES3, tach="tach")
+    out = gf.fit_transform(np.stack([healthy, spalled]))
+    j = list(gf.get_feature_names_out()).index("ax__pinion_tsa_loc")
+    assert out[1, j] > 2.0 * out[0, j]
+
+
+@pytest.mark.parametrize(
+    ("params", "X", "match"),
+    [
+        ({"channels": NAMES3, "tach": "tach", "rpm": "column"}, None, None),
+        ({"channels": ("a", "b", "c")}, None, "rpm='column'"),
+        ({"channels": ("a", "b"), "tach": "tach"}, None, "channels names 2"),
+        ({"pulses_per_rev": 0}, None, "pulses_per_rev must be an integer >= 1"),
+    ],
+)
+def test_3d_bad_parameters(params, X, match):
+    X = ramp_run(10.0, 10.0, n=12_000)[None]
+    gf = GearFeatures(fs=FS, **params)
+    if match is None:  # rpm is unused with a tach: fine
+        gf.fit_transform(X)
+        return
+    if match == "rpm='column'":
+        gf.set_params(rpm="column")
+        match = "each run's speed comes from its tach"
+    with pytest.raises(ValueError, match=match):
+        gf.fit(X)
+
+
+def test_3d_fit_then_other_input_is_refused():
+    X = ramp_run(10.0, 10.0, n=12_000)[None]
+    gf = GearFeatures(fs=FS, channels=NAMES3, tach="tach").fit(X)
+    with pytest.raises(ValueError, match="features"):
+        gf.transform(X[:, 0, :])
+    with pytest.raises(ValueError):
+        gf.transform(X[:, :2, :])
+
+
+def test_3d_in_a_pipeline(rng):
+    # healthy vs spalled runs of three machines, order-tracked, split by run
+    specs = [
+        (machines.machine(k % 3) | {"mark_depth": 0.1}, 0.3 * (k % 2))
+        for k in range(12)
+    ]
+    X = np.stack([machines.run(m, rpm=(600.0, 700.0)[(k // 2) % 2], rng=rng, spall=s)
+                  for k, (m, s) in enumerate(specs)])  # fmt: skip
+    y = np.array([k % 2 for k in range(12)])
+    pipe = make_pipeline(
+        GearFeatures(fs=FS, channels=NAMES3, tach="tach"),
+        SimpleImputer(),
+        RandomForestClassifier(n_estimators=20, random_state=0),
+    )
+    clone(pipe)
+    scores = cross_val_score(pipe, X, y, groups=np.arange(12), cv=GroupKFold(3))
+    assert scores.mean() > 0.8
