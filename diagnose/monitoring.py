@@ -47,8 +47,13 @@ from diagnose.synchronous import synchronous_signals
 from diagnose.thresholds import Calibration, calibrate
 
 __all__ = [
+    "HistoryScores",
+    "MachineCalibration",
     "MachineHistory",
     "MonitoredDetector",
+    "calibrate_machine",
+    "calibrate_pooled",
+    "common_orders",
     "history_scores",
     "monitored_score",
     "reference_indices",
@@ -155,10 +160,23 @@ def reference_indices(
     return idx[np.argsort(gap[idx], kind="stable")][:n_references]
 
 
-def _common_orders(
+def common_orders(
     arrays: Sequence[NDArray[np.float64]],
 ) -> list[NDArray[np.float64]]:
-    """Bring periodic signals to one length, keeping only their common orders."""
+    """Bring one-revolution signals to one length, keeping their common orders.
+
+    Parameters
+    ----------
+    arrays : sequence of ndarray, each shape (..., n_i)
+        Periodic signals over one revolution, of possibly different lengths.
+
+    Returns
+    -------
+    list of ndarray, each shape (..., min n_i)
+        Unchanged if all lengths agree; else each keeps its orders below the
+        shortest one's Nyquist order (exact resampling of a band-limited
+        periodic signal).
+    """
     n = min(a.shape[-1] for a in arrays)
     if all(a.shape[-1] == n for a in arrays):
         return list(arrays)
@@ -212,11 +230,49 @@ def monitored_score(
     )  # fmt: skip
     if idx.size == 0:
         return None
-    arrays = _common_orders([d, *(history.differences[i] for i in idx)])
+    arrays = common_orders([d, *(history.differences[i] for i in idx)])
     peak = monitored_peak(
         arrays[0], np.stack(arrays[1:]), n_teeth=n_teeth, window_teeth=window_teeth
     )
     return peak.ratio_db
+
+
+@dataclass(frozen=True, slots=True)
+class HistoryScores:
+    """Leave-one-out scores of a machine's healthy runs (:func:`history_scores`).
+
+    Attributes
+    ----------
+    scores : ndarray, shape (n_scores, n_channels)
+        Monitored scores [dB].
+    run : ndarray of int, shape (n_scores,)
+        The healthy run each score belongs to (its index in the history, or
+        any id that groups the scores of one run, e.g. several noise draws).
+    rpm : ndarray, shape (n_scores,)
+        That run's speed [rpm].
+    """
+
+    scores: NDArray[np.float64]
+    run: NDArray[np.int64]
+    rpm: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return int(self.run.size)
+
+    def without(self, run: int) -> HistoryScores:
+        """Return the scores of every run but ``run``."""
+        keep = self.run != run
+        return HistoryScores(self.scores[keep], self.run[keep], self.rpm[keep])
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[HistoryScores]) -> HistoryScores:
+        """Join several (e.g. one per noise draw, with the same run ids)."""
+        n_ch = max((p.scores.shape[1] for p in parts), default=0)
+        return cls(
+            np.concatenate([p.scores for p in parts]).reshape(-1, n_ch),
+            np.concatenate([p.run for p in parts]).astype(np.int64),
+            np.concatenate([p.rpm for p in parts]),
+        )
 
 
 def history_scores(
@@ -226,15 +282,15 @@ def history_scores(
     n_references: int = 3,
     speed_tolerance: float = 0.1,
     window_teeth: float = WINDOW_TEETH,
-) -> NDArray[np.float64]:
-    """Leave-one-out scores of a machine's healthy runs, shape (n_scored, n_channels).
+) -> HistoryScores:
+    """Leave-one-out scores of a machine's healthy runs.
 
     Each healthy run is scored against the machine's *other* healthy runs
     (:func:`monitored_score` with ``exclude``); runs with no other run
     within ``speed_tolerance`` give no score. These are the null scores the
     monitored threshold is calibrated on.
     """
-    out = []
+    rows, runs = [], []
     for j, d in enumerate(history.differences):
         s = monitored_score(
             d, float(history.rpm[j]), history, n_teeth=n_teeth,
@@ -242,9 +298,153 @@ def history_scores(
             window_teeth=window_teeth, exclude=j,
         )  # fmt: skip
         if s is not None:
-            out.append(s)
+            rows.append(s)
+            runs.append(j)
     n_ch = history.differences[0].shape[0] if len(history) else 0
-    return np.asarray(out, dtype=np.float64).reshape(len(out), n_ch)
+    idx = np.asarray(runs, dtype=np.int64)
+    return HistoryScores(
+        np.asarray(rows, dtype=np.float64).reshape(len(rows), n_ch),
+        idx,
+        np.asarray(history.rpm, dtype=np.float64)[idx],
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class MachineCalibration:
+    """One machine's monitored threshold (:func:`calibrate_machine`).
+
+    Attributes
+    ----------
+    calibration : Calibration
+        The threshold on the largest standardised channel score.
+    null : HistoryScores
+        The leave-one-out scores it was set on.
+    speed_tolerance : float
+        Which null scores count as "at the same speed" [-].
+    normalise_speed : bool
+        Whether each score is first taken relative to the median null score
+        at its speed.
+    """
+
+    calibration: Calibration
+    null: HistoryScores
+    speed_tolerance: float
+    normalise_speed: bool
+
+    def offset(self, rpm: float) -> NDArray[np.float64] | None:
+        """Median null score per channel at speed ``rpm`` [dB] (0 if not normalised).
+
+        None when no null score lies within ``speed_tolerance`` of ``rpm``.
+        """
+        return _offset(self.null, rpm, self.speed_tolerance, self.normalise_speed)
+
+    def exceedance(self, scores: ArrayLike, rpm: ArrayLike) -> NDArray[np.float64]:
+        """Statistic minus threshold of scores (n, n_channels) at speeds (n,).
+
+        > 0 flags a spall [healthy std]; NaN where no offset exists.
+        """
+        s = np.atleast_2d(np.asarray(scores, dtype=np.float64))
+        v = np.broadcast_to(np.asarray(rpm, dtype=np.float64), (s.shape[0],))
+        out = np.full(s.shape[0], np.nan)
+        for i in range(s.shape[0]):
+            off = self.offset(float(v[i]))
+            if off is not None and np.all(np.isfinite(s[i])):
+                out[i] = self.calibration.exceedance((s[i] - off)[None])[0]
+        return out
+
+
+def _offset(
+    null: HistoryScores, rpm: float, tolerance: float, normalise: bool
+) -> NDArray[np.float64] | None:
+    if not normalise:
+        return np.zeros(null.scores.shape[1])
+    near = np.abs(np.log(null.rpm / rpm)) <= np.log1p(tolerance) + 1e-12
+    if not np.any(near):
+        return None
+    out: NDArray[np.float64] = np.median(null.scores[near], axis=0)
+    return out
+
+
+def _normalised(
+    null: HistoryScores, tolerance: float, normalise: bool
+) -> NDArray[np.float64]:
+    """Null scores relative to the median of the *other* runs' scores at their speed.
+
+    Leaving the run's own scores out of its offset keeps the calibration
+    scores as spread as a fresh run's would be. Rows with no other run at
+    their speed are NaN.
+    """
+    if not normalise:
+        return null.scores
+    out = np.full_like(null.scores, np.nan)
+    for j in np.unique(null.run):
+        rows = null.run == j
+        off = _offset(null.without(int(j)), float(null.rpm[rows][0]), tolerance, True)
+        if off is not None:
+            out[rows] = null.scores[rows] - off
+    return out
+
+
+def calibrate_machine(
+    null: HistoryScores,
+    *,
+    false_alarm: float,
+    speed_tolerance: float = 0.1,
+    normalise_speed: bool = True,
+) -> MachineCalibration:
+    """Set one machine's monitored threshold on its leave-one-out scores.
+
+    Parameters
+    ----------
+    null : HistoryScores
+        :func:`history_scores` of the machine (several noise draws may be
+        joined: each run counts once, :func:`diagnose.thresholds.calibrate`
+        with ``groups``).
+    false_alarm : float
+        Rate to set the threshold for [-]; needs at least
+        :func:`~diagnose.thresholds.min_healthy_runs` scored runs.
+    speed_tolerance : float, default 0.1
+        Which scores count as "at the same speed" [-].
+    normalise_speed : bool, default True
+        Take every score relative to the median of the machine's other
+        healthy scores at its speed first, so that one threshold holds at
+        every speed (the score's healthy level grows with speed).
+
+    Returns
+    -------
+    MachineCalibration
+    """
+    z = _normalised(null, speed_tolerance, normalise_speed)
+    ok = np.all(np.isfinite(z), axis=1)
+    cal = calibrate(z[ok], false_alarm=false_alarm, groups=null.run[ok])
+    return MachineCalibration(cal, null, speed_tolerance, normalise_speed)
+
+
+def calibrate_pooled(
+    nulls: Sequence[HistoryScores],
+    *,
+    false_alarm: float,
+    speed_tolerance: float = 0.1,
+    normalise_speed: bool = True,
+) -> list[MachineCalibration]:
+    """One threshold from the leave-one-out scores of several machines.
+
+    Each machine keeps its own speed offsets; the threshold is set on all
+    machines' normalised scores together, each run counting once.
+    """
+    z, groups = [], []
+    for m, null in enumerate(nulls):
+        zm = _normalised(null, speed_tolerance, normalise_speed)
+        ok = np.all(np.isfinite(zm), axis=1)
+        z.append(zm[ok])
+        groups.append(m * 10**9 + null.run[ok])
+    cal = calibrate(
+        np.concatenate(z), false_alarm=false_alarm, groups=np.concatenate(groups)
+    )
+    return [
+        MachineCalibration(cal, null, speed_tolerance, normalise_speed)
+        for null in nulls
+    ]
 
 
 class MonitoredDetector(BaseEstimator):
@@ -281,14 +481,20 @@ class MonitoredDetector(BaseEstimator):
         Largest relative speed difference of a reference [-].
     window_teeth : float, default 2.0
         Localisation window [pinion tooth pitches].
+    normalise_speed : bool, default True
+        Take each score relative to the machine's median healthy score at
+        that speed before thresholding (:func:`calibrate_machine`), so one
+        threshold per machine holds at every speed; needs two or more
+        healthy runs at each speed monitored.
 
     Attributes
     ----------
     histories_ : dict
         Machine id -> :class:`MachineHistory`.
     calibrations_ : dict
-        Machine id -> :class:`~diagnose.thresholds.Calibration` (the same
-        object for every machine with ``threshold_scope="pooled"``).
+        Machine id -> :class:`MachineCalibration` (sharing one
+        :class:`~diagnose.thresholds.Calibration` with
+        ``threshold_scope="pooled"``).
     channel_names_ : tuple of str
         Accelerometer channels.
     n_features_in_ : int
@@ -308,6 +514,7 @@ class MonitoredDetector(BaseEstimator):
         n_references: int = 3,
         speed_tolerance: float = 0.1,
         window_teeth: float = WINDOW_TEETH,
+        normalise_speed: bool = True,
     ) -> None:
         self.fs = fs
         self.z_pinion = z_pinion
@@ -320,6 +527,7 @@ class MonitoredDetector(BaseEstimator):
         self.n_references = n_references
         self.speed_tolerance = speed_tolerance
         self.window_teeth = window_teeth
+        self.normalise_speed = normalise_speed
 
     def fit(
         self, X: ArrayLike, y: object = None, *, machines: ArrayLike
@@ -361,6 +569,12 @@ class MonitoredDetector(BaseEstimator):
         NaN rows where the machine has no healthy run within
         ``speed_tolerance`` of the run's speed.
         """
+        ids = self._machines(machines, np.shape(X)[0])
+        return self._scores_rpm(X, ids)[0]
+
+    def _scores_rpm(
+        self, X: ArrayLike, ids: NDArray[np.generic]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         check_is_fitted(self)
         X = validate_data(self, X, dtype=np.float64, reset=False, allow_nd=True)
         lay = self._layout(X)
@@ -368,7 +582,6 @@ class MonitoredDetector(BaseEstimator):
             raise ValueError(
                 f"X has channels {lay.names}, fitted on {self.channel_names_}"
             )
-        ids = self._machines(machines, X.shape[0])
         unknown = sorted(set(ids.tolist()) - set(self.histories_), key=str)
         if unknown:
             raise ValueError(
@@ -387,23 +600,24 @@ class MonitoredDetector(BaseEstimator):
                 f"{missing} run(s) have no healthy reference of their machine within "
                 f"{self.speed_tolerance:g} of their speed; their decision is NaN",
                 UserWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
-        return out
+        return out, rpm
 
     def decision_function(
         self, X: ArrayLike, *, machines: ArrayLike
     ) -> NDArray[np.float64]:
         """Largest standardised channel score minus the machine's threshold.
 
-        > 0 flags a spall [healthy std]; NaN where there is no reference.
+        > 0 flags a spall [healthy std]; NaN where there is no reference
+        (or, with ``normalise_speed``, no healthy score at the run's speed).
         """
         ids = self._machines(machines, np.shape(X)[0])
-        s = self.scores(X, machines=ids)
+        s, rpm = self._scores_rpm(X, ids)
         out = np.full(s.shape[0], np.nan)
         for m in dict.fromkeys(ids.tolist()):
             sel = ids == m
-            out[sel] = self.calibrations_[m].exceedance(s[sel])
+            out[sel] = self.calibrations_[m].exceedance(s[sel], rpm[sel])
         return out
 
     def predict(self, X: ArrayLike, *, machines: ArrayLike) -> NDArray[np.int64]:
@@ -422,21 +636,26 @@ class MonitoredDetector(BaseEstimator):
         }
 
     def _calibrate(
-        self, null: dict[object, NDArray[np.float64]]
-    ) -> dict[object, Calibration]:
+        self, null: dict[object, HistoryScores]
+    ) -> dict[object, MachineCalibration]:
         if self.threshold_scope not in SCOPES:
             raise ValueError(
                 f"threshold_scope must be one of {SCOPES}, got {self.threshold_scope!r}"
             )
+        fa, tol = float(self.false_alarm), float(self.speed_tolerance)
+        norm = bool(self.normalise_speed)
         if self.threshold_scope == "pooled":
-            pooled = calibrate(
-                np.concatenate(list(null.values())), false_alarm=self.false_alarm
-            )
-            return dict.fromkeys(null, pooled)
+            cals = calibrate_pooled(
+                list(null.values()), false_alarm=fa, speed_tolerance=tol,
+                normalise_speed=norm,
+            )  # fmt: skip
+            return dict(zip(null, cals, strict=True))
         out = {}
         for m, scores in null.items():
             try:
-                out[m] = calibrate(scores, false_alarm=self.false_alarm)
+                out[m] = calibrate_machine(
+                    scores, false_alarm=fa, speed_tolerance=tol, normalise_speed=norm
+                )
             except ValueError as exc:
                 raise ValueError(
                     f"machine {m!r}: {exc} (healthy runs with a same-speed reference; "

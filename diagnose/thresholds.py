@@ -135,7 +135,20 @@ def guaranteed_false_alarm(n_healthy: int, false_alarm: float) -> float:
     return (n_healthy + 1 - k) / (n_healthy + 1)
 
 
-def conformal_threshold(healthy_scores: ArrayLike, false_alarm: float) -> float:
+def _group_weights(n: int, groups: ArrayLike | None) -> tuple[NDArray[np.float64], int]:
+    """Weight of each score (1 / size of its group) and the number of groups."""
+    if groups is None:
+        return np.ones(n), n
+    g = np.asarray(groups).ravel()
+    if g.shape != (n,):
+        raise ValueError(f"groups must have one entry per score ({n}), got {g.shape}")
+    _, inverse, counts = np.unique(g, return_inverse=True, return_counts=True)
+    return 1.0 / counts[inverse], int(counts.size)
+
+
+def conformal_threshold(
+    healthy_scores: ArrayLike, false_alarm: float, *, groups: ArrayLike | None = None
+) -> float:
     r"""Return a threshold a fresh healthy score exceeds with probability <= rate.
 
     Parameters
@@ -145,25 +158,35 @@ def conformal_threshold(healthy_scores: ArrayLike, false_alarm: float) -> float:
         suspicious [any unit]. Must be finite.
     false_alarm : float
         Wanted false-alarm rate :math:`\alpha` in (0, 1) [-].
+    groups : array_like, shape (n,), optional
+        The unit each score belongs to, when scores come in groups that are
+        not exchangeable with a fresh one *individually*: several runs of
+        one machine (for a fresh machine), several noise draws of one run
+        (for a fresh run). Each group then counts once: its scores share a
+        weight of 1, and the rule below is applied to the weighted scores
+        with :math:`n` the number of groups.
 
     Returns
     -------
     float
-        The :math:`\lceil (1-\alpha)(n+1) \rceil`-th smallest score; flag a
-        run when its score is strictly greater.
+        The :math:`\lceil (1-\alpha)(n+1) \rceil`-th smallest score (with
+        groups: the smallest score whose cumulative weight reaches
+        :math:`(1-\alpha)(n+1)`); flag a run when its score is strictly
+        greater.
 
     Raises
     ------
     ValueError
-        With fewer than :func:`min_healthy_runs` scores (one line, saying
-        how many are needed), or non-finite scores.
+        With fewer than :func:`min_healthy_runs` scores (or groups; one
+        line, saying how many are needed), or non-finite scores.
 
     Notes
     -----
     The split-conformal guarantee (module docstring) [1]_: for a fresh score
     exchangeable with the calibration scores, the exceedance probability
     is :func:`guaranteed_false_alarm`, within :math:`1/(n+1)` below
-    :math:`\alpha`.
+    :math:`\alpha`. With groups the guarantee is that of drawing one score
+    per group, in expectation over which.
 
     Examples
     --------
@@ -176,15 +199,22 @@ def conformal_threshold(healthy_scores: ArrayLike, false_alarm: float) -> float:
     s = np.asarray(healthy_scores, dtype=np.float64).ravel()
     if not np.all(np.isfinite(s)):
         raise ValueError("healthy scores must be finite (drop runs whose score is NaN)")
-    n = s.size
+    w, n = _group_weights(s.size, groups)
     need = min_healthy_runs(fa)
     if n < need:
+        what = "healthy runs" if groups is None else "healthy groups (machines or runs)"
         raise ValueError(
-            f"{n} healthy runs cannot calibrate a false-alarm rate of {fa:g}: "
+            f"{n} {what} cannot calibrate a false-alarm rate of {fa:g}: "
             f"need at least {need} (order-statistic rule n >= 1/rate - 1)"
         )
-    k = _rank(n, fa)
-    return float(np.partition(s, k - 1)[k - 1])
+    if groups is None:
+        k = _rank(n, fa)
+        return float(np.partition(s, k - 1)[k - 1])
+    order = np.argsort(s, kind="stable")
+    cum = np.cumsum(w[order])
+    target = (1.0 - fa) * (n + 1) - _EPS
+    j = int(np.searchsorted(cum, target - 1e-9 * n))
+    return float(s[order[min(j, s.size - 1)]])
 
 
 def false_alarm_interval(
@@ -235,7 +265,7 @@ class Calibration:
     false_alarm : float or None
         The rate it was set for, or None for a fixed ``n_std``.
     n_healthy : int
-        Calibration runs.
+        Calibration runs (or groups of runs, :func:`calibrate`).
     """
 
     mean: NDArray[np.float64]
@@ -277,6 +307,7 @@ def calibrate(
     *,
     false_alarm: float | None = None,
     n_std: float = 3.0,
+    groups: ArrayLike | None = None,
 ) -> Calibration:
     r"""Calibrate a threshold on the scores of healthy runs.
 
@@ -289,11 +320,14 @@ def calibrate(
         Rate to set the threshold for: the run statistic (largest
         standardised component) is thresholded by
         :func:`conformal_threshold`. Refused with fewer than
-        :func:`min_healthy_runs` runs.
+        :func:`min_healthy_runs` runs (or groups).
     n_std : float, default 3.0
         Used only without ``false_alarm``: the threshold is ``mean + n_std
         * std`` on every component (a rule with no stated false-alarm rate,
         kept for the detectors' earlier behaviour).
+    groups : array_like, shape (n_runs,), optional
+        Unit of each row (:func:`conformal_threshold`); the standardisation
+        weighs each group once too.
 
     Returns
     -------
@@ -305,13 +339,26 @@ def calibrate(
             f"the healthy baseline needs at least 2 signals, got "
             f"{s.shape[0] if s.ndim else 0} sample(s); n_samples=1 gives no spread"
         )
-    mean = s.mean(axis=0)
-    std = s.std(axis=0, ddof=1)
+    if groups is None:
+        mean = s.mean(axis=0)
+        std = s.std(axis=0, ddof=1)
+        n_units = int(s.shape[0])
+    else:
+        w, n_units = _group_weights(s.shape[0], groups)
+        if n_units < 2:
+            raise ValueError("the healthy baseline needs at least 2 groups")
+        wb = w.reshape(-1, *([1] * (s.ndim - 1)))
+        total = w.sum()
+        mean = (wb * s).sum(axis=0) / total
+        # weighted variance with the small-sample correction (ddof = 1 when
+        # every group holds one run)
+        var = (wb * (s - mean) ** 2).sum(axis=0) / (total - (w**2).sum() / total)
+        std = np.sqrt(var)
     if false_alarm is None:
         if not (np.isfinite(n_std) and n_std >= 0):
             raise ValueError(f"n_std must be >= 0, got {n_std!r}")
-        return Calibration(mean, std, float(n_std), None, int(s.shape[0]))
+        return Calibration(mean, std, float(n_std), None, n_units)
     fa = _rate(false_alarm)
-    partial = Calibration(mean, std, 0.0, fa, int(s.shape[0]))
-    z = conformal_threshold(partial.statistic(s), fa)
-    return Calibration(mean, std, z, fa, int(s.shape[0]))
+    partial = Calibration(mean, std, 0.0, fa, n_units)
+    z = conformal_threshold(partial.statistic(s), fa, groups=groups)
+    return Calibration(mean, std, z, fa, n_units)

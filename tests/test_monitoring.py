@@ -111,8 +111,9 @@ def test_refuses_machines_with_too_few_healthy_runs(rng):
     pooled = _detector(false_alarm=0.05, threshold_scope="pooled").fit(
         np.concatenate([X, X2]), machines=np.repeat([0, 1], 12)
     )
-    assert pooled.calibrations_[0] is pooled.calibrations_[1]
-    assert pooled.calibrations_[0].n_healthy == 24
+    cal0, cal1 = pooled.calibrations_[0], pooled.calibrations_[1]
+    assert cal0.calibration is cal1.calibration
+    assert cal0.calibration.n_healthy == 24
 
 
 def test_unknown_machine_and_missing_reference(rng, fleet):
@@ -143,14 +144,15 @@ def test_history_scores_leave_each_run_out(fleet):
     det = _detector(false_alarm=0.05).fit(X, machines=ids)
     h = det.histories_[0]
     null = history_scores(h, n_teeth=ZP)
-    assert null.shape == (24, 2)
-    # a run scored against references that include itself fits perfectly:
-    # nothing is left, so leaving it out matters
-    one = MachineHistory(h.differences[:1] * 2, np.array([600.0, 600.0]))
-    s = history_scores(one, n_teeth=ZP)
-    assert s.shape == (2, 2)
-    cal = det.calibrations_[0]
-    assert_allclose(cal.mean, null.mean(axis=0))
+    assert null.scores.shape == (24, 2)
+    assert list(null.run) == list(range(24))
+    assert_allclose(null.rpm, h.rpm)
+    # two runs at one speed score each other; a run alone at its speed has
+    # no reference and no score
+    two = MachineHistory(h.differences[:3], np.array([600.0, 600.0, 900.0]))
+    s = history_scores(two, n_teeth=ZP)
+    assert list(s.run) == [0, 1]
+    assert det.calibrations_[0].null is not None
 
 
 def test_clone_round_trips_parameters():

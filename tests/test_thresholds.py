@@ -133,3 +133,36 @@ def test_calibrate_refuses_too_few_runs_for_the_rate(rng):
         calibrate(rng.normal(size=(60, 2)), false_alarm=0.01)
     with pytest.raises(ValueError, match="at least 2 signals"):
         calibrate(rng.normal(size=(1, 2)))
+
+
+def test_groups_count_once(rng):
+    s = rng.normal(size=57)
+    assert conformal_threshold(s, 0.05, groups=np.arange(57)) == conformal_threshold(
+        s, 0.05
+    )
+    # each of 19 machines repeated 5 times: the same threshold as one run each
+    one = rng.normal(size=19)
+    rep = np.repeat(one, 5)
+    assert (
+        conformal_threshold(rep, 0.05, groups=np.repeat(np.arange(19), 5)) == one.max()
+    )
+    with pytest.raises(ValueError, match="18 healthy groups"):
+        conformal_threshold(rep[:90], 0.05, groups=np.repeat(np.arange(18), 5))
+    cal = calibrate(rep[:, None], false_alarm=0.05, groups=np.repeat(np.arange(19), 5))
+    plain = calibrate(one[:, None], false_alarm=0.05)
+    assert_allclose(cal.mean, plain.mean)
+    assert cal.n_healthy == 19
+
+
+def test_groups_restore_the_rate_for_a_fresh_group(rng):
+    # 30 machines, each with its own offset and 6 runs: a fresh machine's run
+    # exceeds the grouped threshold at the rate of 30 exchangeable units
+    reps, fa = 3000, 0.05
+    hits = 0
+    for _ in range(reps):
+        offsets = rng.normal(size=30)
+        runs = offsets[:, None] + 0.3 * rng.normal(size=(30, 6))
+        thr = conformal_threshold(runs.ravel(), fa, groups=np.repeat(np.arange(30), 6))
+        hits += int(rng.normal() + 0.3 * rng.normal() > thr)
+    lo, hi = binom.interval(0.999, reps, guaranteed_false_alarm(30, fa))
+    assert lo - 0.01 * reps <= hits <= hi + 0.01 * reps
