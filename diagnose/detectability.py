@@ -64,7 +64,9 @@ from diagnose.thresholds import calibrate, min_healthy_runs
 from diagnose.twins import clean_signals, noise_sigma, noisy_revolutions
 
 __all__ = [
+    "REGIMES",
     "SNR_BANDS",
+    "Bins",
     "DetectabilityMap",
     "MapConfig",
     "RunOutcome",
