@@ -272,6 +272,33 @@ def test_overwrite_replaces_a_dataset(reference, tmp_path):
     ]
 
 
+def test_simulator_warnings_are_one_line_per_kind_not_one_per_run(reference, tmp_path):
+    _, signals, _ = reference
+    out = tmp_path / "warn"
+    with pytest.warns(UserWarning) as caught:
+        generate_dataset(
+            out,
+            small_plan(),
+            seed=7,
+            workers=1,
+            simulator=ToySimulator(warn_runs=frozenset({2, 3, 5})),
+        )
+    lines = [str(w.message) for w in caught if "light load" in str(w.message)]
+    assert lines == [
+        "3 of 10 runs: toy simulator: light load (0.12 GPa) "
+        "(the run's own numbers in its block record)"
+    ]
+    records = [json.loads(p.read_text()) for p in sorted(out.glob("**/blocks/*.json"))]
+    per_run = {
+        r: w
+        for rec in records
+        for r, w in zip(rec["run_id"], rec["warnings"], strict=True)
+    }
+    assert per_run[5] == ["toy simulator: light load (0.15 GPa)"] and per_run[4] == []
+    s2, _ = read_all(out)
+    assert_array_equal(s2, signals)  # a warning changes no data
+
+
 def test_bad_plan_fails_before_anything_is_written(tmp_path):
     out = tmp_path / "never"
     with pytest.raises(ValueError, match="empty range"):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import os
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -49,10 +50,13 @@ def run_block(task: Block) -> dict[str, Any]:
     t0 = time.perf_counter()
     n_ch, n_s = len(task.names), task.specs[0].n_samples
     data = np.full((len(task.specs), n_ch, n_s), np.nan, dtype=np.float32)
-    status, reason = [], []
+    status, reason, warned = [], [], []
     for j, spec in enumerate(task.specs):
         try:
-            out = task.simulator(spec, rng=np.random.default_rng(spec.seed))
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                out = task.simulator(spec, rng=np.random.default_rng(spec.seed))
+            warned.append(sorted({first_line(w.message) for w in caught}))
             sig = np.asarray(out.signals)
             if tuple(out.channel_names) != task.names or tuple(out.units) != task.units:
                 raise RuntimeError(
@@ -69,6 +73,7 @@ def run_block(task: Block) -> dict[str, Any]:
             status.append("ok")
             reason.append("")
         except (RunFailed, ValueError) as exc:  # a refused run never aborts a block
+            warned.extend([] for _ in range(j + 1 - len(warned)))
             status.append("failed")
             what = "" if isinstance(exc, RunFailed) else "refused: "
             reason.append(what + (first_line(exc) if str(exc) else type(exc).__name__))
@@ -78,6 +83,7 @@ def run_block(task: Block) -> dict[str, Any]:
         "run_id": [s.run_id for s in task.specs],
         "status": status,
         "reason": reason,
+        "warnings": warned,
         "seconds": time.perf_counter() - t0,
     }
     store.write_block(loc, task.index, task.specs[0].run_id, data, record)

@@ -20,6 +20,7 @@ import inspect
 import math
 import os
 import platform
+import re
 import sys
 import time
 import warnings
@@ -507,9 +508,16 @@ def _progress(
             smoothing=0.1,
         )
     n_failed = [0]
+    # the simulator's warnings, caught per run in the workers: one line per
+    # kind at the end (kinds differ only in their numbers), not one per run
+    kinds: dict[str, tuple[str, int]] = {}
 
     def on_done(record: dict[str, Any]) -> None:
         n_failed[0] += record["status"].count("failed")
+        for messages in record.get("warnings", ()):
+            for key in {_warning_kind(m): m for m in messages}.items():
+                example, count = kinds.get(key[0], (key[1], 0))
+                kinds[key[0]] = (example, count + 1)
         if bar is not None:
             bar.update(len(record["run_id"]))
             if n_failed[0]:
@@ -520,6 +528,19 @@ def _progress(
     finally:
         if bar is not None:
             bar.close()
+        n_runs = sum(len(t.specs) for t in tasks)
+        for example, count in kinds.values():
+            warnings.warn(
+                f"{count} of {n_runs} runs: {example}"
+                + (" (the run's own numbers in its block record)" if count > 1 else ""),
+                UserWarning,
+                stacklevel=2,
+            )
+
+
+def _warning_kind(message: str) -> str:
+    """Return a warning's message with its numbers blanked (its kind)."""
+    return re.sub(r"[-+]?\d[\d.]*(?:[eE][-+]?\d+)?", "#", message)
 
 
 def _report(

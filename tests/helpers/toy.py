@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,11 +51,15 @@ class ToySimulator:
         Run ids that raise :class:`RunFailed` (failure injection).
     delay : float, default 0.0
         Seconds to sleep per run (makes interruption tests reliable) [s].
+    warn_runs : frozenset of int, default frozenset()
+        Run ids that issue a ``UserWarning`` carrying a run-specific number
+        (as the physics does at light load).
     """
 
     oversample: int = 4
     fail_runs: frozenset[int] = field(default_factory=frozenset)
     delay: float = 0.0
+    warn_runs: frozenset[int] = field(default_factory=frozenset)
 
     def channels(self, unit: str) -> tuple[Channel, ...]:
         """Return the stored channels (:data:`synth.sensor.CHANNELS`) in ``unit``."""
@@ -66,6 +71,12 @@ class ToySimulator:
             raise RunFailed(f"toy simulator: injected failure of run {spec.run_id}")
         if self.delay:
             time.sleep(self.delay)
+        if spec.run_id in self.warn_runs:
+            warnings.warn(
+                f"toy simulator: light load ({0.1 + spec.run_id / 100:.2f} GPa)",
+                UserWarning,
+                stacklevel=2,
+            )
         pair = gear_pair(spec.pair)
         sensor = sensor_model(spec)
         fs_in = spec.fs * self.oversample
