@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft
 from numpy.typing import NDArray
 
 from diagnose.demod_bands import Band, squared_envelope_spectra
@@ -101,7 +102,9 @@ def _kinematic_gap(
     return gap
 
 
-def default_segment_s(pinion_hz: float, z_pinion: int, z_gear: int | None) -> float:
+def default_segment_s(
+    pinion_hz: float, z_pinion: int, z_gear: int | None, fs: float | None = None
+) -> float:
     """Segment length [s]: 30 revolutions of the faster shaft and 6 / (line gap).
 
     Parameters
@@ -110,11 +113,16 @@ def default_segment_s(pinion_hz: float, z_pinion: int, z_gear: int | None) -> fl
         Pinion rate [Hz].
     z_pinion, z_gear : int
         Tooth counts (``z_gear`` None: unknown, the pinion comb alone).
+    fs : float, optional
+        Sampling rate [Hz]: the length is then rounded up to a sample count
+        the FFT factors well (:func:`scipy.fft.next_fast_len`).
 
     Examples
     --------
     >>> round(default_segment_s(29.7, 32, 80), 4)  # SpectraQuest: 30 revolutions
     1.0101
+    >>> default_segment_s(29.7, 32, 80, fs=12_800.0) * 12_800.0  # 2**5 * 3**4 * 5
+    12960.0
     """
     shafts = _shaft_combs(pinion_hz, z_pinion, z_gear)
     rates = [f for f, _ in shafts.values()]
@@ -122,6 +130,8 @@ def default_segment_s(pinion_hz: float, z_pinion: int, z_gear: int | None) -> fl
     gap = _kinematic_gap(shafts, rates)
     if math.isfinite(gap):
         seg = max(seg, 6.0 / gap)
+    if fs is not None:
+        seg = scipy.fft.next_fast_len(math.ceil(seg * fs - 1e-6), real=True) / fs
     return seg
 
 

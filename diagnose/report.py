@@ -32,14 +32,26 @@ the figure are modules of their own.
 
 Verdict and its threshold
 -------------------------
-``verdict["score"]`` is the physics-derived score of
-:func:`diagnose.fault_score.physics_score` [dB]; how its threshold is chosen
-(healthy baseline recordings, an explicit threshold, or none) is described in
-:mod:`diagnose.verdict`.
+With a healthy ``baseline`` (recordings or a saved
+:class:`~diagnose.band_baseline.BandBaseline`) the verdict is the band scan of
+:mod:`diagnose.recording_verdict`: per shaft, the envelope lines at the
+shaft's harmonics in the demodulation band where the record most exceeds its
+healthy baseline, against a threshold at a stated false-alarm rate; the
+verdict names that band, and how many healthy segments set the threshold.
+Without one, the physics-derived score of
+:func:`diagnose.fault_score.physics_score` [dB] is compared with an explicit
+``threshold_db`` or reported uncalibrated (:mod:`diagnose.verdict`).
+
+Gear count unknown
+------------------
+``teeth=(z_pinion,)`` or ``(z_pinion, None)``: the mesh, the pinion lines and
+the pinion verdict are computed; the gear's lines, TSA, physics score and
+verdict are not (reported as None).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import json
 import math
@@ -52,10 +64,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from diagnose._validate import tooth_count
-from diagnose.fault_score import gear_frequencies, physics_score
+from diagnose.band_baseline import BandBaseline
+from diagnose.fault_score import physics_score
 from diagnose.impulses import estimate_fault_frequency
 from diagnose.indicators import crest_factor, gear_indicators, kurtosis, rms
 from diagnose.io import Recording, RecordingWarning, read_recording
+from diagnose.mesh_fit import check_mesh_fit
+from diagnose.recording_verdict import band_verdict, baseline_from_recordings
 from diagnose.report_text import format_summary
 from diagnose.spectral import amplitude_spectrum, mesh_harmonics, sidebands
 from diagnose.speed import mesh_line_speed
@@ -71,6 +86,8 @@ __all__ = [
     "analyze_file",
     "analyze_recording",
     "format_summary",
+    "load_baseline",
+    "pick_channel",
     "plot_analysis",
     "shaft_tsa",
 ]
@@ -92,6 +109,7 @@ REPORT_KEYS: tuple[str, ...] = (
     "gear_shaft_frequency_hz",
     "fault_frequency_hz",
     "fault_frequency",
+    "span_s",
     "harmonics",
     "sidebands",
     "indicators",
@@ -126,13 +144,16 @@ def __getattr__(name: str) -> Any:
 def analyze_recording(
     recording: Recording,
     *,
-    teeth: tuple[int, int],
+    teeth: Sequence[int | None],
     rpm: float | None = None,
     tach_channel: str | None = None,
     channel: str | None = None,
-    baseline: Sequence[Recording] | None = None,
+    baseline: Sequence[Recording] | BandBaseline | None = None,
     threshold_db: float | None = None,
-    n_std: float = 3.0,
+    alpha: float = 0.01,
+    segment_s: float | None = None,
+    start_s: float = 0.0,
+    duration_s: float | None = None,
 ) -> dict[str, Any]:
     """Analyse one channel of a recording of a gear pair.
 
@@ -140,8 +161,9 @@ def analyze_recording(
     ----------
     recording : Recording
         The recording (:func:`diagnose.read_recording`).
-    teeth : (int, int)
-        Tooth counts ``(z_pinion, z_gear)`` [-].
+    teeth : (int, int) or (int,)
+        Tooth counts ``(z_pinion, z_gear)`` [-]; the pinion's alone (or
+        ``z_gear`` None) when the gear's is unknown.
     rpm : float, optional
         Nominal pinion speed [rev/min], refined on the mesh line. Default:
         the recording's ``speed_rpm`` metadata, unless a tach is used.
@@ -151,14 +173,23 @@ def analyze_recording(
     channel : str, optional
         Channel to analyse; default the first acceleration channel (unit
         m/s^2 or g), else the first data channel, never the tach.
-    baseline : sequence of Recording, optional
-        Healthy recordings of the same machine for the threshold (see
-        :mod:`diagnose.verdict`); the same channel name is used, or the same
-        position if the name is absent.
+    baseline : sequence of Recording, or BandBaseline, optional
+        Healthy recordings of the same machine (the same channel name is
+        used, or the same position if the name is absent), or a baseline
+        saved by ``gearspall baseline build``: the band-scan verdict
+        (:func:`diagnose.recording_verdict.band_verdict`).
     threshold_db : float, optional
-        Explicit threshold on the physics-derived score [dB].
-    n_std : float, default 3.0
-        Threshold in healthy standard deviations, with ``baseline`` [-].
+        Explicit threshold on the physics-derived score [dB], without
+        ``baseline``.
+    alpha : float, default 0.01
+        False-alarm rate per record and shaft of the band-scan verdict [-].
+    segment_s : float, optional
+        Segment length of the band scan [s], common to the record and the
+        baseline; default :func:`diagnose.band_scores.default_segment_s`
+        (a saved baseline fixes its own).
+    start_s, duration_s : float, optional
+        Analyse ``[start_s, start_s + duration_s)`` of the record only [s]
+        (default: all of it).
 
     Returns
     -------
@@ -170,36 +201,65 @@ def analyze_recording(
         :func:`diagnose.spectral.sidebands` (plus ``shaft``); ``indicators``
         maps ``"signal"``, ``"pinion"``, ``"gear"`` to indicator dicts
         (:func:`diagnose.indicators.gear_indicators` on each shaft's TSA);
-        ``verdict`` holds ``spall_detected``, ``score`` [dB],
-        ``suspect_shaft``, ``threshold`` [dB] and ``threshold_source``.
+        ``verdict`` holds ``spall_detected``, ``score``, ``suspect_shaft``,
+        ``threshold`` and ``threshold_source`` (and with a baseline the
+        band scan's per-shaft ``shafts``, each naming its band).
 
     Raises
     ------
     ValueError
         Bad teeth, unknown or constant channel, no speed reference, both
-        ``rpm`` and a tach, or a record too short for one pinion revolution.
+        ``rpm`` and a tach, a span outside the record, or a record too short
+        for one pinion revolution.
     """
     z_pinion, z_gear = _check_teeth(teeth)
     if rpm is not None and tach_channel is not None:
         raise ValueError("give either rpm or tach_channel, not both")
+    recording, span = _excerpt(recording, start_s, duration_s)
     fs = float(recording.fs)
     tach, tach_kind = _find_tach(recording, tach_channel)
-    name = _pick_channel(recording, channel, exclude=tach_channel)
+    name = pick_channel(recording, channel, exclude=tach_channel)
     x = _vibration(recording, name)
     n = x.size
     speed = _speed(recording, x, z_pinion, rpm, tach, tach_kind, tach_channel)
     pulse_times, rpm_nominal, rpm_used, rpm_source = speed
-    freqs = gear_frequencies(rpm_used / 60.0, z_pinion=z_pinion, z_gear=z_gear)
-    fp, fg, fm = (float(freqs[k]) for k in ("pinion_hz", "gear_hz", "mesh_hz"))
+    fp = rpm_used / 60.0
+    fm = z_pinion * fp
+    fg = None if z_gear is None else fp * z_pinion / z_gear
     if (n - 1) / fs * fp < 1.0:
         raise ValueError(
             f"the record ({n / fs:.4g} s) holds less than one pinion revolution "
             f"({1 / fp:.4g} s)"
         )
+    if rpm_source.startswith("nominal rpm refined"):
+        check_mesh_fit(x, fs, mesh_hz=fm, shaft_hz=fp, z_pinion=z_pinion)
     harmonics, sideband_rows = _line_tables(x, fs, fm, (fp, fg), (z_pinion, z_gear))
     fault = _fault_frequency(x, fs, fp, fg)
     indicators, tsa_info = _indicators(x, fs, pulse_times, rpm_used, z_pinion, z_gear)
-    ps = physics_score(x, fs, pinion_hz=fp, z_pinion=z_pinion, z_gear=z_gear)
+    physics = None
+    if z_gear is not None:
+        ps = physics_score(x, fs, pinion_hz=fp, z_pinion=z_pinion, z_gear=z_gear)
+        physics = ps.as_dict()
+        for shaft in physics:
+            physics[shaft]["envelope_band_hz"] = [0.5 * fm, fs / 2]
+    if baseline:
+        if not isinstance(baseline, BandBaseline):
+            baseline = baseline_from_recordings(
+                baseline, teeth=(z_pinion, z_gear), rpm=rpm_used, channel=name,
+                channel_index=recording.channels.index(name), segment_s=segment_s,
+            )  # fmt: skip
+        elif tuple(baseline.teeth) != (z_pinion, z_gear):
+            raise ValueError(
+                f"the baseline was built for teeth {_teeth_text(baseline.teeth)}, "
+                f"the analysis has {_teeth_text((z_pinion, z_gear))}"
+            )
+        decision = band_verdict(
+            x, fs, pinion_hz=fp, baseline=baseline, alpha=alpha,
+            source=recording.source,
+        )  # fmt: skip
+    else:
+        score = None if physics is None else ps.score_db
+        decision = verdict(score, threshold_db=threshold_db)
     result = {
         "source": recording.source,
         "channel": name,
@@ -216,39 +276,35 @@ def analyze_recording(
         "gear_shaft_frequency_hz": fg,
         "fault_frequency_hz": fault.get("frequency_hz"),
         "fault_frequency": fault,
+        "span_s": list(span),
         "harmonics": harmonics,
         "sidebands": sideband_rows,
         "indicators": indicators,
-        "physics": ps.as_dict(),
+        "physics": physics,
         "tsa": tsa_info,
-        "verdict": verdict(
-            ps.score_db,
-            n_samples=n,
-            channel=name,
-            channel_index=recording.channels.index(name),
-            baseline=baseline,
-            threshold_db=threshold_db,
-            n_std=n_std,
-            fs=fs,
-            z_pinion=z_pinion,
-            z_gear=z_gear,
-            rpm=rpm_used,
-        ),
+        "verdict": decision,
     }
     return _jsonable(result)  # type: ignore[no-any-return]
+
+
+def _teeth_text(teeth: Sequence[int | None]) -> str:
+    return "/".join("?" if z is None else str(z) for z in teeth)
 
 
 def analyze_file(
     path: str | Path,
     *,
-    teeth: tuple[int, int],
+    teeth: Sequence[int | None],
     rpm: float | None = None,
     tach_channel: str | None = None,
     fs: float | None = None,
     channel: str | None = None,
     baseline: Sequence[str | Path] = (),
     threshold_db: float | None = None,
-    n_std: float = 3.0,
+    alpha: float = 0.01,
+    segment_s: float | None = None,
+    start_s: float = 0.0,
+    duration_s: float | None = None,
     json_path: str | Path | None = None,
     plot_path: str | Path | None = None,
 ) -> dict[str, Any]:
@@ -265,12 +321,15 @@ def analyze_file(
     ----------
     path : str or Path
         Recording file (CSV, gzip allowed).
-    teeth, rpm, tach_channel, channel, threshold_db, n_std
+    teeth, rpm, tach_channel, channel, threshold_db, alpha, segment_s
         As in :func:`analyze_recording` (``tach_channel`` is a column name).
+    start_s, duration_s : float, optional
+        As in :func:`analyze_recording`.
     fs : float, optional
         Sampling rate [Hz] for files that state none (never guessed).
     baseline : sequence of str or Path, default ()
-        Healthy recordings of the same machine and sensor.
+        Healthy recordings of the same machine and sensor, or one ``.json``
+        baseline saved by ``gearspall baseline build``.
     json_path : str or Path, optional
         Write the report there as JSON (NaN and inf written as null).
     plot_path : str or Path, optional
@@ -292,7 +351,7 @@ def analyze_file(
     if not path.exists():
         raise OSError(f"no such file: {path}")
     rec = read_recording(path, fs=fs, tach=tach_channel)
-    healthy = [read_recording(p, fs=fs) for p in baseline] or None
+    healthy = load_baseline(baseline, fs=fs)
     # the reader strips units from names ("tach (V)" -> "tach"): use its name.
     # A tach it recognised by name is used when no speed is given at all.
     auto_tach = rpm is None and tach_channel is None and rec.tach is not None
@@ -305,7 +364,10 @@ def analyze_file(
         channel=channel,
         baseline=healthy,
         threshold_db=threshold_db,
-        n_std=n_std,
+        alpha=alpha,
+        segment_s=segment_s,
+        start_s=start_s,
+        duration_s=duration_s,
     )
     if auto_tach:
         result["rpm_source"] += (
@@ -313,6 +375,32 @@ def analyze_file(
         )
     _write_outputs(rec, result, json_path, plot_path)
     return result
+
+
+def load_baseline(
+    paths: Sequence[str | Path], *, fs: float | None = None
+) -> list[Recording] | BandBaseline | None:
+    """Healthy recordings from files, or one saved baseline (``.json``); None if none.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        Recording files, or a single ``.json`` file of
+        :meth:`~diagnose.band_baseline.BandBaseline.save`.
+    fs : float, optional
+        Sampling rate [Hz] for recordings that state none.
+    """
+    paths = [Path(p) for p in paths]
+    if not paths:
+        return None
+    for p in paths:
+        if not p.exists():
+            raise OSError(f"no such baseline file: {p}")
+    if any(p.suffix.lower() == ".json" for p in paths):
+        if len(paths) > 1:
+            raise ValueError("give either one baseline .json or healthy recordings")
+        return BandBaseline.load(paths[0])
+    return [read_recording(p, fs=fs) for p in paths]
 
 
 def shaft_tsa(
@@ -371,15 +459,47 @@ def _write_outputs(
 # the steps of analyze_recording
 
 
-def _check_teeth(teeth: Sequence[int]) -> tuple[int, int]:
+def _check_teeth(teeth: Sequence[int | None]) -> tuple[int, int | None]:
     try:
-        z_pinion, z_gear = teeth
-    except (TypeError, ValueError):
+        counts = tuple(teeth)
+    except TypeError:
         raise ValueError(f"teeth must be (z_pinion, z_gear), got {teeth!r}") from None
-    return (
-        tooth_count(z_pinion, "pinion tooth count"),
-        tooth_count(z_gear, "gear tooth count"),
-    )
+    if len(counts) not in (1, 2):
+        raise ValueError(
+            f"teeth must be (z_pinion, z_gear) or (z_pinion,), got {teeth!r}"
+        )
+    z_pinion = tooth_count(counts[0], "pinion tooth count")
+    if len(counts) == 1 or counts[1] is None:
+        return z_pinion, None
+    return z_pinion, tooth_count(counts[1], "gear tooth count")
+
+
+def _excerpt(
+    recording: Recording, start_s: float, duration_s: float | None
+) -> tuple[Recording, tuple[float, float]]:
+    """Restrict the recording to ``[start, start + duration)``; return it, the span."""
+    total = recording.n_samples / recording.fs
+    start = float(start_s)
+    if not (math.isfinite(start) and 0 <= start < total):
+        raise ValueError(
+            f"--start {start_s:g} s is outside the record (0 to {total:.6g} s)"
+        )
+    stop = total
+    if duration_s is not None:
+        dur = _positive_float(duration_s, "duration")
+        if start + dur > total * (1 + 1e-9):
+            raise ValueError(
+                f"--start {start:g} s + --duration {dur:g} s runs past the record's "
+                f"end ({total:.6g} s)"
+            )
+        stop = min(total, start + dur)
+    if start == 0 and stop == total:
+        return recording, (0.0, total)
+    i0 = round(start * recording.fs)
+    i1 = round(stop * recording.fs)
+    tach = None if recording.tach is None else recording.tach[i0:i1]
+    part = dataclasses.replace(recording, data=recording.data[:, i0:i1], tach=tach)
+    return part, (i0 / recording.fs, i1 / recording.fs)
 
 
 def _positive_float(value: Any, what: str) -> float:
@@ -410,9 +530,10 @@ def _find_tach(
     )
 
 
-def _pick_channel(
-    recording: Recording, channel: str | None, *, exclude: str | None
+def pick_channel(
+    recording: Recording, channel: str | None, *, exclude: str | None = None
 ) -> str:
+    """Return ``channel``, else the first accelerometer channel, else the first one."""
     if channel is not None:
         if channel not in recording.channels:
             raise ValueError(
@@ -529,8 +650,8 @@ def _line_tables(
     x: NDArray[np.float64],
     fs: float,
     fm: float,
-    shafts_hz: tuple[float, float],
-    teeth: tuple[int, int],
+    shafts_hz: tuple[float, float | None],
+    teeth: tuple[int, int | None],
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Rows of the mesh-harmonic table and of both shafts' sideband tables."""
     fp = shafts_hz[0]
@@ -540,6 +661,8 @@ def _line_tables(
     )
     rows: list[dict[str, Any]] = []
     for shaft, f_shaft, z in zip(("pinion", "gear"), shafts_hz, teeth, strict=True):
+        if f_shaft is None or z is None:  # gear count unknown: no gear sidebands
+            continue
         n_sb = min(_N_SIDEBANDS, max((z - 1) // 2, 1))
         if n_sb * f_shaft < fm and fm + n_sb * f_shaft < freq[-1]:
             table = sidebands(
@@ -556,7 +679,7 @@ def _indicators(
     pulse_times: NDArray[np.float64] | None,
     rpm: float,
     z_pinion: int,
-    z_gear: int,
+    z_gear: int | None,
 ) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
     """Compute the indicators of the signal and of each shaft's TSA (and its size)."""
     indicators: dict[str, dict[str, Any]] = {
@@ -567,11 +690,10 @@ def _indicators(
         }
     }
     tsa_info: dict[str, Any] = {}
-    for shaft, ratio, z in (
-        ("pinion", 1.0, z_pinion),
-        ("gear", z_pinion / z_gear, z_gear),
-    ):
-        res = shaft_tsa(x, fs, pulse_times, rpm, ratio)
+    shafts: list[tuple[str, float, int | None]] = [("pinion", 1.0, z_pinion)]
+    shafts.append(("gear", 0.0 if z_gear is None else z_pinion / z_gear, z_gear))
+    for shaft, ratio, z in shafts:
+        res = None if z is None else shaft_tsa(x, fs, pulse_times, rpm, ratio)
         if res is None:
             indicators[shaft] = {}
             tsa_info[shaft] = None
@@ -586,7 +708,7 @@ def _indicators(
 
 
 def _fault_frequency(
-    x: NDArray[np.float64], fs: float, fp: float, fg: float
+    x: NDArray[np.float64], fs: float, fp: float, fg: float | None
 ) -> dict[str, Any]:
     """Impulse-rate estimate searched around both shaft rates.
 
@@ -598,17 +720,19 @@ def _fault_frequency(
     long record does not cost the kurtogram minutes.
     """
     n_harm = 5
-    slow = min(fp, fg)
+    rates = {"pinion": fp} if fg is None else {"pinion": fp, "gear": fg}
+    slow = min(rates.values())
+    fast = max(rates.values())
     n_use = min(x.size, max(_FAULT_SEGMENT, int(np.ceil(100 * fs / slow))))
     seg = x[:n_use]
     duration = n_use / fs
     fmin = max(0.5 * slow, (n_harm + 1) / duration)
-    fmax = min(2.5 * max(fp, fg), 0.45 * fs)
+    fmax = min(2.5 * fast, 0.45 * fs)
     info: dict[str, Any] = {"frequency_hz": None, "samples_used": int(n_use)}
     if not fmin < fmax:
         info["note"] = (
             f"record too short ({duration:.3g} s) to search "
-            f"{0.5 * slow:.3g}-{2.5 * max(fp, fg):.3g} Hz"
+            f"{0.5 * slow:.3g}-{2.5 * fast:.3g} Hz"
         )
         return info
     try:
@@ -632,7 +756,7 @@ def _fault_frequency(
             ),
         )
         return info
-    ratios = {"pinion": f / fp, "gear": f / fg}
+    ratios = {k: f / r for k, r in rates.items()}
     nearest = min(ratios, key=lambda k: abs(math.log(ratios[k])))
     info.update(
         frequency_hz=f,

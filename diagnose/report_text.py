@@ -2,7 +2,8 @@
 
 :func:`format_summary` turns the dict of :func:`diagnose.report.analyze_recording`
 into a few lines per section (recording and speed, mesh harmonics and
-sidebands, fault frequency, indicators, physics score, verdict).
+sidebands, fault frequency, indicators, physics score, verdict). Every number
+computed in a demodulation band names that band.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from typing import Any
 
 from diagnose.fault_score import SHAFTS
 
-__all__ = ["fmt", "format_summary"]
+__all__ = ["band_text", "fmt", "format_summary", "teeth_text", "verdict_lines"]
 
 
 def format_summary(result: dict[str, Any]) -> str:
@@ -40,14 +41,15 @@ def _recording_lines(result: dict[str, Any]) -> list[str]:
     """Describe the source, sampling, teeth, speed and shaft and mesh frequencies."""
     lines: list[str] = []
     teeth = result["teeth"]
+    span = result.get("span_s") or [0.0, result["duration_s"]]
     lines.append(
         f"{result['source'] or '<recording>'}  channel {result['channel']}  "
         f"fs {fmt(result['fs_hz'], 8)} Hz ({result['fs_source']})  "
-        f"{fmt(result['duration_s'])} s"
+        f"{fmt(result['duration_s'])} s (from {fmt(span[0])} s to {fmt(span[1])} s)"
     )
     nominal = result["rpm_nominal"]
     lines.append(
-        f"teeth {teeth['pinion']}/{teeth['gear']}  pinion speed "
+        f"teeth {teeth_text(teeth)}  pinion speed "
         f"{fmt(result['rpm_refined'], 6)} rpm"
         + (
             f" (nominal {fmt(nominal)}; {result['rpm_source']})"
@@ -55,12 +57,26 @@ def _recording_lines(result: dict[str, Any]) -> list[str]:
             else f" ({result['rpm_source']})"
         )
     )
+    gear = result["gear_shaft_frequency_hz"]
     lines.append(
         f"mesh frequency {fmt(result['mesh_frequency_hz'], 6)} Hz; shaft frequency "
         f"pinion {fmt(result['shaft_frequency_hz'], 6)} Hz, gear "
-        f"{fmt(result['gear_shaft_frequency_hz'], 6)} Hz"
+        + (f"{fmt(gear, 6)} Hz" if gear is not None else "unknown (no gear count)")
     )
     return lines
+
+
+def teeth_text(teeth: dict[str, Any]) -> str:
+    """``"32/80"``, or ``"23/?"`` when the gear count is unknown."""
+    gear = "?" if teeth["gear"] is None else teeth["gear"]
+    return f"{teeth['pinion']}/{gear}"
+
+
+def band_text(band_hz: Any) -> str:
+    """``"band 3200-6400 Hz"`` for a band ``[lo, hi]`` [Hz]."""
+    if not band_hz:
+        return "band n/a"
+    return f"band {band_hz[0]:.0f}-{band_hz[1]:.0f} Hz"
 
 
 def _table_lines(result: dict[str, Any]) -> list[str]:
@@ -88,15 +104,17 @@ def _table_lines(result: dict[str, Any]) -> list[str]:
 def _fault_line(result: dict[str, Any]) -> str:
     """State the impulse-rate estimate, or why there is none."""
     fault = result["fault_frequency"]
+    where = f"kurtogram {band_text(fault.get('band_hz'))}"
     if result["fault_frequency_hz"] is not None:
         return (
             f"fault frequency {fmt(result['fault_frequency_hz'], 5)} Hz "
-            f"(agreement {fmt(fault['agreement'], 2)}, nearest shaft "
+            f"({where}, envelope line {fmt(fault.get('envelope_snr_db'), 3)} dB above "
+            f"floor; agreement {fmt(fault['agreement'], 2)}, nearest shaft "
             f"{fault['nearest_shaft']} at {fmt(fault['nearest_shaft_ratio'], 4)}x)"
         )
     note = fault.get("note", "")
     if note.startswith("no significant periodicity"):
-        return f"fault frequency: {note}"
+        return f"fault frequency ({where}): {note}"
     return f"fault frequency: not estimated ({note})"
 
 
@@ -110,28 +128,48 @@ def _indicator_lines(result: dict[str, Any]) -> list[str]:
     tsa = [
         f"{shaft} TSA: {listing(ind.get(shaft) or {}) or 'no TSA'}" for shaft in SHAFTS
     ]
-    physics = [
-        f"physics {shaft}: sideband fraction {fmt(p['sideband_fraction'])}, "
-        f"envelope fraction {fmt(p['envelope_fraction'])}, "
-        f"score {fmt(p['score_db'], 4)} dB"
-        for shaft, p in ((s, result["physics"][s]) for s in SHAFTS)
-    ]
+    if result["physics"] is None:
+        physics = ["physics score: not computed (gear tooth count unknown)"]
+    else:
+        physics = [
+            f"physics {shaft}: sideband fraction {fmt(p['sideband_fraction'])}, "
+            f"envelope fraction {fmt(p['envelope_fraction'])} "
+            f"({band_text(p.get('envelope_band_hz'))}), "
+            f"score {fmt(p['score_db'], 4)} dB"
+            for shaft, p in ((s, result["physics"][s]) for s in SHAFTS)
+        ]
     return [f"signal: {listing(ind['signal'])}", *tsa, *physics]
 
 
 def _verdict_line(result: dict[str, Any]) -> str:
-    """State the verdict and its threshold."""
+    """State the verdict and its threshold (one line per shaft for the band scan)."""
     v = result["verdict"]
+    if v.get("method") == "band scan":
+        return "\n".join(verdict_lines(v))
     if v["spall_detected"] is None:
         return (
-            f"verdict: score {fmt(v['score'], 4)} dB, no threshold "
+            f"verdict: physics score {fmt(v['score'], 4)} dB, no threshold "
             f"({v['threshold_source']})"
         )
-    word = (
-        "SPALL/LOCALIZED FAULT DETECTED" if v["spall_detected"] else "no fault detected"
-    )
+    word = "LOCALIZED FAULT indicated" if v["spall_detected"] else "no fault detected"
     return (
-        f"verdict: {word}; score {fmt(v['score'], 4)} dB vs threshold "
-        f"{fmt(v['threshold'], 4)} dB ({v['threshold_source']}); suspect shaft "
-        f"{v['suspect_shaft']}"
+        f"verdict: {word}; physics score {fmt(v['score'], 4)} dB vs threshold "
+        f"{fmt(v['threshold'], 4)} dB ({v['threshold_source']}); higher-scoring "
+        f"shaft {v['suspect_shaft']}"
     )
+
+
+def verdict_lines(v: dict[str, Any]) -> list[str]:
+    """Per-shaft lines of a band-scan verdict, each naming its band."""
+    lines = [f"verdict ({v['threshold_source']}):"]
+    for shaft, s in v["shafts"].items():
+        word = "LOCALIZED FAULT" if s["fault"] else "no fault"
+        harmonics = ",".join(map(str, s["harmonics"]))
+        sign = ">" if s["fault"] else "<="
+        lines.append(
+            f"  {shaft}: {word}; {band_text(s['band_hz'])}, envelope lines at "
+            f"harmonics {harmonics} {fmt(s['score_db'], 3)} dB above floor vs "
+            f"healthy {fmt(s['healthy_db'], 3)} dB; exceedance u {fmt(s['u'], 3)} "
+            f"{sign} {fmt(s['threshold_u'], 3)} ({s['n_segments']} record segments)"
+        )
+    return lines

@@ -12,7 +12,7 @@ from numpy.testing import assert_allclose
 
 import diagnose.report
 import diagnose.report_plot
-from diagnose.io import RecordingWarning, read_recording
+from diagnose.io import Recording, RecordingWarning, read_recording
 from diagnose.report import REPORT_KEYS, analyze_file, analyze_recording
 from diagnose.report_text import format_summary
 from synth.cli import main
@@ -177,37 +177,43 @@ def test_rpm_tach_channel(tmp_path, rng):
     assert_allclose(r["rpm_refined"], TRUE_RPM, rtol=1e-12)
 
 
-def test_baseline_calibrates_the_verdict_and_names_the_shaft(tmp_path, rng):
-    # healthy recordings of the "same machine", 3x longer: 6 healthy segments
-    base = [
-        write_csv(tmp_path / f"h{i}.csv", gear_signal(rng, n=60_000)) for i in (1, 2)
-    ]
-    faulty = write_csv(tmp_path / "f.csv", gear_signal(rng, n=20_000, fault=0.5))
-    healthy = write_csv(tmp_path / "h.csv", gear_signal(rng, n=20_000))
-    verdicts = {}
-    for name, path in (("faulty", faulty), ("healthy", healthy)):
-        out = tmp_path / f"{name}.json"
-        assert (
-            run_cli(
-                path,
-                "--teeth",
-                ZP,
-                ZG,
-                "--rpm",
-                600,
-                "--baseline",
-                *base,
-                "--json",
-                out,
-            )
-            == 0
+def test_baseline_calibrates_the_verdict_and_names_the_band(rng):
+    # 27/31 teeth: pinion and gear lines 1.3 Hz apart need 4.6 s segments;
+    # two healthy records of 28 s give 12 segments, a 20 s record 4
+    def rec(x, source):
+        return Recording(
+            data=x[np.newaxis],
+            fs=FS,
+            channels=("acc",),
+            units=("m/s^2",),
+            source=source,
         )
-        verdicts[name] = json.loads(out.read_text())["verdict"]
-    assert verdicts["faulty"]["spall_detected"] is True
-    assert verdicts["faulty"]["suspect_shaft"] == "pinion"
-    assert verdicts["faulty"]["score"] > verdicts["faulty"]["threshold"]
-    assert verdicts["healthy"]["spall_detected"] is False
-    assert "healthy baseline: 6 segments" in verdicts["healthy"]["threshold_source"]
+
+    base = [rec(gear_signal(rng, n=280_000), f"h{i}") for i in (1, 2)]
+    results = {
+        name: analyze_recording(
+            rec(gear_signal(rng, n=200_000, fault=fault), name),
+            teeth=(ZP, ZG),
+            rpm=600.0,
+            baseline=base,
+        )
+        for name, fault in (("faulty", 0.5), ("healthy", 0.0))
+    }
+    faulty, healthy = (results[k]["verdict"] for k in ("faulty", "healthy"))
+    assert faulty["method"] == "band scan"
+    assert faulty["spall_detected"] is True and faulty["suspect_shaft"] == "pinion"
+    pinion = faulty["shafts"]["pinion"]
+    assert pinion["fault"] is True and pinion["u"] > pinion["threshold_u"]
+    # the fault rings a 3 kHz mode: the band used contains it
+    assert pinion["band_hz"][0] <= 3000 <= pinion["band_hz"][1]
+    assert healthy["spall_detected"] is False
+    assert faulty["baseline_segments"] == 12 and faulty["baseline_records"] == 2
+    assert pinion["n_segments"] == 4
+    assert "12 segments of 4.61 s from 2 record(s)" in healthy["threshold_source"]
+    lo, hi = pinion["band_hz"]
+    text = format_summary(results["faulty"])
+    assert f"pinion: LOCALIZED FAULT; band {lo:.0f}-{hi:.0f} Hz" in text
+    assert "gear: no fault; band " in text
 
 
 @pytest.mark.parametrize(("threshold", "detected"), [(-100.0, True), (100.0, False)])
@@ -267,8 +273,13 @@ def test_summary_of_a_report(faulty_csv):
         read_recording(faulty_csv), teeth=(ZP, ZG), rpm=600.0, threshold_db=-100.0
     )
     text = format_summary(r)
-    assert "verdict: SPALL/LOCALIZED FAULT DETECTED" in text
+    assert "verdict: LOCALIZED FAULT indicated; physics score" in text
+    assert "(given threshold); higher-scoring shaft pinion" in text
     assert f"teeth {ZP}/{ZG}" in text
+    # every number computed in a demodulation band names the band
+    fm = r["mesh_frequency_hz"]
+    assert f"(band {0.5 * fm:.0f}-5000 Hz), score" in text
+    assert "fault frequency" in text and "kurtogram band " in text
 
 
 @pytest.mark.parametrize(
@@ -346,7 +357,8 @@ def test_white_noise_has_no_fault_frequency_and_keeps_the_nominal_rpm(tmp_path, 
     assert r["rpm_refined"] == 600.0
     assert r["rpm_source"].startswith("nominal rpm, not refined: no mesh line")
     text = capsys.readouterr().out
-    assert "fault frequency: no significant periodicity" in text
+    assert "no significant periodicity" in text
+    assert "fault frequency (kurtogram band " in text
     assert "not refined" in text
 
 

@@ -5,9 +5,11 @@ recording, analyse one channel, optionally write the JSON report and the
 four-panel plot) and prints the summary
 (:func:`diagnose.report_text.format_summary`).
 
-The verdict's threshold comes from ``--baseline`` (healthy recordings of the
-same machine: mean + n·std of the physics-derived score of their segments) or
-``--threshold`` (dB); with neither, the score is printed uncalibrated and
+The verdict comes from ``--baseline`` (healthy recordings of the same machine,
+or a ``.json`` baseline of ``gearspall baseline build``: the band scan of
+:mod:`diagnose.recording_verdict`, at false-alarm rate ``--alpha`` per shaft,
+naming the demodulation band it used) or ``--threshold`` (dB, on the
+physics-derived score); with neither, the score is printed uncalibrated and
 ``spall_detected`` is null (see :mod:`diagnose.verdict`).
 
 The library is imported when the command runs, not when ``gearspall`` builds
@@ -32,14 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "recording", type=Path, metavar="REC.csv", help="recording CSV (.gz allowed)"
     )
-    parser.add_argument(
-        "--teeth",
-        nargs=2,
-        type=int,
-        required=True,
-        metavar=("Z_PINION", "Z_GEAR"),
-        help="tooth counts of the pinion (the shaft of --rpm / the tach) and the gear",
-    )
+    add_teeth_argument(parser)
     speed = parser.add_mutually_exclusive_group()
     speed.add_argument(
         "--rpm",
@@ -70,9 +65,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--baseline",
         type=Path,
         nargs="+",
-        metavar="HEALTHY.csv",
-        help="healthy recordings of the same machine and sensor; the verdict "
-        "threshold is mean + N_STD std of their segments' physics scores",
+        metavar="HEALTHY",
+        help="healthy recordings of the same machine and sensor (any length), or "
+        "one base.json of 'gearspall baseline build': band-scan verdict per shaft",
     )
     parser.add_argument(
         "--threshold",
@@ -82,11 +77,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "with --baseline)",
     )
     parser.add_argument(
-        "--n-std",
+        "--alpha",
         type=float,
-        default=3.0,
-        help="healthy standard deviations above the mean for "
-        "--baseline [-] (default 3)",
+        default=0.01,
+        help="false-alarm rate per record and shaft of the --baseline verdict [-] "
+        "(default 0.01)",
+    )
+    add_segment_argument(parser)
+    parser.add_argument(
+        "--start",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="analyse the record from this time [s] (default 0)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="analyse this many seconds from --start [s] (default: to the end)",
     )
     parser.add_argument(
         "--json", type=Path, metavar="OUT.json", help="write the full report as JSON"
@@ -99,6 +108,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_teeth_argument(parser: argparse.ArgumentParser) -> None:
+    """Declare ``--teeth Z_PINION [Z_GEAR]``."""
+    parser.add_argument(
+        "--teeth",
+        nargs="+",
+        type=int,
+        required=True,
+        metavar="Z",
+        help="tooth counts: the pinion (the shaft of --rpm / the tach), then the "
+        "gear if known (with the pinion's alone the gear lines are not marked)",
+    )
+
+
+def add_segment_argument(parser: argparse.ArgumentParser) -> None:
+    """Declare ``--segment``."""
+    parser.add_argument(
+        "--segment",
+        type=float,
+        metavar="S",
+        help="segment length of the band scan, common to record and baseline [s] "
+        "(default: 30 revolutions of the faster shaft, longer when shaft "
+        "harmonics lie close)",
+    )
+
+
+def teeth_of(args: argparse.Namespace) -> tuple[int, int | None]:
+    """Return the ``--teeth`` counts as ``(z_pinion, z_gear or None)``."""
+    if len(args.teeth) > 2:
+        raise ValueError(
+            f"--teeth takes 1 or 2 counts (pinion, then gear), got {len(args.teeth)}"
+        )
+    return args.teeth[0], (args.teeth[1] if len(args.teeth) == 2 else None)
+
+
 def _check_output_dir(path: Path | None, flag: str) -> None:
     if path is not None and not path.parent.is_dir():
         raise OSError(f"{flag} {path}: no such directory {path.parent}")
@@ -106,6 +149,7 @@ def _check_output_dir(path: Path | None, flag: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the analysis; user errors raise ValueError/OSError (one line, exit 2)."""
+    from diagnose.band_baseline import BaselineWarning
     from diagnose.io import RecordingWarning
     from diagnose.report import analyze_file
     from diagnose.report_text import format_summary
@@ -118,16 +162,20 @@ def run(args: argparse.Namespace) -> int:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default", RecordingWarning)
+            warnings.simplefilter("default", BaselineWarning)
             result = analyze_file(
                 args.recording,
-                teeth=(args.teeth[0], args.teeth[1]),
+                teeth=teeth_of(args),
                 rpm=args.rpm,
                 tach_channel=args.tach_channel,
                 fs=args.fs,
                 channel=args.channel,
                 baseline=args.baseline or (),
                 threshold_db=args.threshold,
-                n_std=args.n_std,
+                alpha=args.alpha,
+                segment_s=args.segment,
+                start_s=args.start,
+                duration_s=args.duration,
                 json_path=args.json,
                 plot_path=args.plot,
             )
