@@ -62,14 +62,12 @@ def check_mesh_fit(
     k = max(1, round(f_peak / mesh_hz))
     if abs(f_peak - k * mesh_hz) <= 0.5 * shaft_hz:
         return True
-    implied = [round(f_peak / (h * shaft_hz)) for h in (1, 2, 3)]
     warnings.warn(
         f"the stated teeth and speed do not fit the spectrum: its strongest line "
-        f"above {0.5 * mesh_hz:.4g} Hz is at {f_peak:.6g} Hz, no harmonic of the "
-        f"stated mesh {mesh_hz:.6g} Hz ({z_pinion} teeth x {shaft_hz:.5g} Hz); at "
-        f"this speed it would be harmonic 1, 2 or 3 of a {implied[0]}-, "
-        f"{implied[1]}- or {implied[2]}-tooth pinion. Check --teeth (pinion first) "
-        "and --rpm",
+        f"above {0.5 * mesh_hz:.4g} Hz is at {f_peak:.6g} Hz (order "
+        f"{f_peak / shaft_hz:.4g} of the stated pinion speed), no harmonic of the "
+        f"stated mesh {mesh_hz:.6g} Hz ({z_pinion} teeth x {shaft_hz:.5g} Hz). "
+        "Check --teeth (pinion first) and --rpm",
         RecordingWarning,
         stacklevel=3,
     )

@@ -191,7 +191,7 @@ def test_swapped_teeth_warn_that_the_spectrum_does_not_fit():
     x = np.cos(2 * np.pi * 960 * t) + 0.6 * np.cos(2 * np.pi * 1920 * t)
     x += 0.1 * np.cos(2 * np.pi * 2410 * t)
     x += 0.01 * np.random.default_rng(0).standard_normal(t.size)
-    with pytest.warns(RecordingWarning, match=r"do not fit the spectrum.*32-"):
+    with pytest.warns(RecordingWarning, match=r"do not fit the spectrum.*at 1920 Hz"):
         r = analyze_recording(_rec(x, fs), teeth=(80, 32), rpm=1800.0)
     assert r["mesh_frequency_hz"] == pytest.approx(2410, abs=1)  # refined onto it
     with warnings.catch_warnings():
