@@ -57,7 +57,7 @@ def plot_analysis(
 
     fs = result["fs_hz"]
     name = result["channel"]
-    unit = recording.units[recording.channels.index(name)] or "unit"
+    unit = recording.units[recording.channels.index(name)] or "unit not stated"
     span = result.get("span_s") or [0.0, recording.n_samples / fs]
     i0, i1 = round(span[0] * fs), round(span[1] * fs)
     x = recording.channel(name)[i0:i1]
@@ -143,19 +143,21 @@ def _zoom_panel(
     keep = np.abs(freq - f0) <= width
     ax.semilogy(freq[keep], amp[keep], lw=0.8, color="0.3", label="spectrum")
     ax.axvline(f0, color="C3", lw=1.2, label=f"mesh harmonic {k}")
-    shown = set()
-    for row in result["sidebands"]:
-        if row["harmonic"] != k or row["frequency_hz"] is None:
-            continue
-        color = "C0" if row["shaft"] == "pinion" else "C2"
-        label = f"{row['shaft']} sidebands" if row["shaft"] not in shown else None
-        shown.add(row["shaft"])
-        ax.axvline(row["frequency_hz"], color=color, lw=0.8, ls="--", label=label)
+    shafts = [("pinion", result["shaft_frequency_hz"], "C0", "--")]
+    if result["gear_shaft_frequency_hz"] is not None:
+        shafts.append(("gear", result["gear_shaft_frequency_hz"], "C2", ":"))
+    for shaft, f_shaft, color, style in shafts:
+        for n in range(1, 7):
+            for sign in (-1, 1):
+                ax.axvline(
+                    f0 + sign * n * f_shaft, color=color, lw=0.8, ls=style,
+                    label=f"{shaft} sidebands ±1..6" if (n, sign) == (1, 1) else None,
+                )  # fmt: skip
     ax.legend(loc="upper right", fontsize=7)
     ax.set(
         xlabel="frequency [Hz]",
         ylabel=f"amplitude [{unit}]",
-        title=f"zoom: mesh harmonic {k} ({fmt(f0, 6)} Hz) and sidebands",
+        title=f"zoom: mesh harmonic {k} ({fmt(f0, 6)} Hz), sidebands",
     )
 
 
@@ -169,10 +171,10 @@ def _envelope_panel(
     if v.get("method") == "band scan":
         shaft = v["suspect_shaft"] or "pinion"
         lo, hi = v["shafts"][shaft]["band_hz"]
-        why = f"band of the {shaft} verdict"
+        why = f"{shaft} verdict's band"
     else:
         lo, hi = 0.5 * fm, fs / 2
-        why = "mesh band up (no baseline)"
+        why = "no baseline: mesh band up"
     f_max = 12 * max(fp, fg or 0.0)
     ef, ea = squared_envelope_spectra(x[np.newaxis], fs, [Band(lo, hi)], f_max_hz=f_max)
     keep = ef > 0
@@ -187,7 +189,7 @@ def _envelope_panel(
     ax.set(
         xlabel="envelope frequency [Hz]",
         ylabel=f"amplitude [({unit})²]",
-        title=f"squared envelope spectrum, {band_text([lo, hi])} ({why})",
+        title=f"squared envelope, {band_text([lo, hi])} ({why})",
     )
 
 

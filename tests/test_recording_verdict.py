@@ -110,7 +110,7 @@ def test_rig_figure_draws_the_verdicts_band(rig, tmp_path):
     fig = plot_analysis(_rec(x, RIG_FS, "faulty"), r, tmp_path / "r.png")
     titles = [ax.get_title() for ax in fig.axes]
     assert any(
-        f"band {lo:.0f}-{hi:.0f} Hz (band of the pinion verdict)" in t for t in titles
+        f"band {lo:.0f}-{hi:.0f} Hz (pinion verdict's band)" in t for t in titles
     )
     assert any(t.startswith("zoom: mesh harmonic 1") for t in titles)
     assert (tmp_path / "r.png").stat().st_size > 10_000
