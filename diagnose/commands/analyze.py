@@ -19,7 +19,9 @@ its argument parser, so other subcommands do not pay for it.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 
 from synth.commands._common import one_line_warning
@@ -142,6 +144,23 @@ def teeth_of(args: argparse.Namespace) -> tuple[int, int | None]:
     return args.teeth[0], (args.teeth[1] if len(args.teeth) == 2 else None)
 
 
+@contextlib.contextmanager
+def user_warnings() -> Iterator[None]:
+    """Show recording and baseline warnings once each, as one line ``warning: ...``."""
+    from diagnose.band_baseline import BaselineWarning
+    from diagnose.io import RecordingWarning
+
+    previous = warnings.formatwarning
+    warnings.formatwarning = one_line_warning
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default", RecordingWarning)
+            warnings.simplefilter("default", BaselineWarning)
+            yield
+    finally:
+        warnings.formatwarning = previous
+
+
 def _check_output_dir(path: Path | None, flag: str) -> None:
     if path is not None and not path.parent.is_dir():
         raise OSError(f"{flag} {path}: no such directory {path.parent}")
@@ -149,37 +168,28 @@ def _check_output_dir(path: Path | None, flag: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the analysis; user errors raise ValueError/OSError (one line, exit 2)."""
-    from diagnose.band_baseline import BaselineWarning
-    from diagnose.io import RecordingWarning
     from diagnose.report import analyze_file
     from diagnose.report_text import format_summary
 
     # fail before a long analysis, not after it
     _check_output_dir(args.json, "--json")
     _check_output_dir(args.plot, "--plot")
-    previous = warnings.formatwarning
-    warnings.formatwarning = one_line_warning
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("default", RecordingWarning)
-            warnings.simplefilter("default", BaselineWarning)
-            result = analyze_file(
-                args.recording,
-                teeth=teeth_of(args),
-                rpm=args.rpm,
-                tach_channel=args.tach_channel,
-                fs=args.fs,
-                channel=args.channel,
-                baseline=args.baseline or (),
-                threshold_db=args.threshold,
-                alpha=args.alpha,
-                segment_s=args.segment,
-                start_s=args.start,
-                duration_s=args.duration,
-                json_path=args.json,
-                plot_path=args.plot,
-            )
-    finally:
-        warnings.formatwarning = previous
+    with user_warnings():
+        result = analyze_file(
+            args.recording,
+            teeth=teeth_of(args),
+            rpm=args.rpm,
+            tach_channel=args.tach_channel,
+            fs=args.fs,
+            channel=args.channel,
+            baseline=args.baseline or (),
+            threshold_db=args.threshold,
+            alpha=args.alpha,
+            segment_s=args.segment,
+            start_s=args.start,
+            duration_s=args.duration,
+            json_path=args.json,
+            plot_path=args.plot,
+        )
     print(format_summary(result))
     return 0

@@ -11,11 +11,14 @@ files again. Prints how many segments and records the baseline holds.
 from __future__ import annotations
 
 import argparse
-import warnings
 from pathlib import Path
 
-from diagnose.commands.analyze import add_segment_argument, add_teeth_argument, teeth_of
-from synth.commands._common import one_line_warning
+from diagnose.commands.analyze import (
+    add_segment_argument,
+    add_teeth_argument,
+    teeth_of,
+    user_warnings,
+)
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -54,8 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Build and save the baseline; user errors raise ValueError/OSError (exit 2)."""
-    from diagnose.band_baseline import BaselineWarning
-    from diagnose.io import RecordingWarning, read_recording
+    from diagnose.io import read_recording
     from diagnose.recording_verdict import baseline_from_recordings
     from diagnose.report import pick_channel
 
@@ -64,24 +66,17 @@ def run(args: argparse.Namespace) -> int:
     for p in args.recordings:
         if not p.exists():
             raise OSError(f"no such file: {p}")
-    previous = warnings.formatwarning
-    warnings.formatwarning = one_line_warning
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("default", RecordingWarning)
-            warnings.simplefilter("default", BaselineWarning)
-            recs = [read_recording(p, fs=args.fs) for p in args.recordings]
-            name = pick_channel(recs[0], args.channel)
-            base = baseline_from_recordings(
-                recs,
-                teeth=teeth_of(args),
-                rpm=args.rpm,
-                channel=name,
-                channel_index=recs[0].channels.index(name),
-                segment_s=args.segment,
-            )
-    finally:
-        warnings.formatwarning = previous
+    with user_warnings():
+        recs = [read_recording(p, fs=args.fs) for p in args.recordings]
+        name = pick_channel(recs[0], args.channel)
+        base = baseline_from_recordings(
+            recs,
+            teeth=teeth_of(args),
+            rpm=args.rpm,
+            channel=name,
+            channel_index=recs[0].channels.index(name),
+            segment_s=args.segment,
+        )
     base.save(args.out)
     print(
         f"baseline {args.out}: channel {name}, {base.n_segments} segments of "
