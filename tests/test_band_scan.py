@@ -211,3 +211,16 @@ def test_saved_baseline_gives_the_same_verdict(tmp_path):
     (tmp_path / "bad.json").write_text('{"format": "something else"}')
     with pytest.raises(ValueError, match="not a baseline file"):
         BandBaseline.load(tmp_path / "bad.json")
+
+
+def test_a_record_at_another_rate_or_speed_is_refused():
+    rng = np.random.default_rng(7)
+    base = _base([rng.normal(0, 1, size=(12, 3))], BANDS3)  # fs 1000 Hz, 30 Hz pinion
+    base.check_compatible(1000.0, 31.0)  # 3 % off: accepted
+    with pytest.raises(ValueError, match="built at fs 1000 Hz, the record has 2000 Hz"):
+        base.check_compatible(2000.0, 30.0)
+    with pytest.raises(ValueError, match="more than 5 % from the baseline's"):
+        base.check_compatible(1000.0, 32.0)
+    other = _scores(rng.normal(size=(6, 2)), BANDS3[:2])
+    with pytest.raises(ValueError, match="not scored in the baseline's bands"):
+        base.test(other)

@@ -173,6 +173,7 @@ def test_baseline_build_then_reuse(wavs, tmp_path, capsys):
         (["--start", "10", "--duration", "5"], "runs past the record's end"),
         (["--teeth", "23", "37", "5"], "--teeth takes 1 or 2 counts"),
         (["--baseline", "{missing}"], "no such baseline file"),
+        (["--threshold", "-20"], "--threshold applies to the physics score"),
     ],
 )
 def test_user_errors_are_one_line_exit_2(wavs, tmp_path, capsys, argv, message):
