@@ -24,9 +24,10 @@ reader (``recording.tach``) is not used here unless named as ``tach_channel``
 (:func:`analyze_file` names it when neither ``rpm`` nor ``tach_channel`` is
 given).
 
-Length: about 670 lines, above the project's 600-line guide: the module holds
-:func:`analyze_recording` and every step it runs (channel and tach choice,
-speed, line tables, fault frequency, TSA indicators), each a short function,
+Length: about 790 lines, above the project's 600-line guide: the module holds
+:func:`analyze_recording` and every step it runs (span, channel and tach
+choice, speed, line tables, fault frequency, TSA indicators, baseline files),
+each a short function,
 so that the chain reads top to bottom in one place; the verdict, the text and
 the figure are modules of their own.
 
