@@ -174,7 +174,7 @@ def _envelope_panel(
         why = f"{shaft} verdict's band"
     else:
         lo, hi = 0.5 * fm, fs / 2
-        why = "no baseline: mesh band up"
+        why = "mesh band up, no baseline"
     f_max = 12 * max(fp, fg or 0.0)
     ef, ea = squared_envelope_spectra(x[np.newaxis], fs, [Band(lo, hi)], f_max_hz=f_max)
     keep = ef > 0
@@ -189,7 +189,7 @@ def _envelope_panel(
     ax.set(
         xlabel="envelope frequency [Hz]",
         ylabel=f"amplitude [({unit})²]",
-        title=f"squared envelope, {band_text([lo, hi])} ({why})",
+        title=f"sq. envelope, {band_text([lo, hi])} ({why})",
     )
 
 
