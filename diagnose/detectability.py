@@ -283,8 +283,11 @@ def run_outcome(
 def machine_ids(labels: pd.DataFrame) -> NDArray[np.int64]:
     """Machine of each run: ``machine_id`` if the labels have it, else the progression.
 
-    Independent runs (``machine_id`` or ``progression`` -1) are each their own
-    machine and get a unique negative id ``-(run_id + 1)``.
+    Independent runs are each their own machine: in plan format 2 their
+    ``machine_id`` is their own run id; a ``machine_id`` or ``progression`` of
+    -1 (format 1) becomes a unique negative id ``-(run_id + 1)``. A machine
+    with fewer healthy runs than a threshold needs is left out of the
+    monitored regime (with a note).
     """
     col = "machine_id" if "machine_id" in labels else "progression"
     ids = labels[col].to_numpy(dtype=np.int64).copy()
@@ -477,9 +480,13 @@ def _monitored_rates(
         "n_references": config.n_references,
         "speed_tolerance": config.speed_tolerance,
     }
+    few = []
     for m in np.unique(machines[machines >= 0]):
         own = np.flatnonzero(machines == m)
         healthy, faulty = own[~spalled[own]], own[spalled[own]]
+        if healthy.size < need:  # no threshold for a stated rate; no history
+            few.append(int(m))
+            continue
         rpm = np.array([outcomes[j].rpm for j in healthy])
         for b in range(len(config.snr_bands)):
             hist = [
@@ -535,6 +542,11 @@ def _monitored_rates(
                 if e.size:
                     j = healthy[jj]
                     rows.append(_rate_row("monitored:peak", b, speed[j], -1, j, e > 0))
+    if few:
+        notes.append(
+            f"monitored: {len(few)} machine(s) with fewer than {need} healthy runs "
+            f"(e.g. machine {few[0]}); not evaluated"
+        )
     return rows
 
 

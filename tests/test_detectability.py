@@ -4,6 +4,7 @@ import json
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 from monitored import monitored_labels
 from numpy.testing import assert_allclose
@@ -83,6 +84,30 @@ def test_bins_machines_and_bands(labels):
     assert len(sizes.names) == 3 and sizes.names[1].startswith("L2 4x16x2 mm (67")
     assert np.all(sizes.index[~labels["spalled"].to_numpy()] == -1)
     assert speed_bands(labels).names == ("1500", "3000")
+
+
+def test_format2_independent_runs_are_their_own_machines(labels):
+    # plan format 2 writes an independent run's own run id as its machine_id:
+    # the same partition into machines as the -1 convention
+    lab = labels.copy()
+    indep = lab["machine_id"].to_numpy() < 0
+    lab.loc[indep, "machine_id"] = lab.loc[indep, "run_id"]
+    a, _ = pd.factorize(machine_ids(lab))
+    b, _ = pd.factorize(machine_ids(labels))
+    assert np.array_equal(a, b)
+
+
+def test_single_run_machines_are_left_out_of_the_monitored_regime(labels):
+    # the benchmark plan's 384 independent runs are machines of one run: the
+    # monitored regime needs >= 1/FA - 1 healthy runs of a machine (it once
+    # crashed on them after 45 minutes of simulation)
+    lab = labels.copy()
+    indep = lab["machine_id"].to_numpy() < 0
+    lab.loc[indep, "machine_id"] = lab.loc[indep, "run_id"]
+    cfg = MapConfig(draws=1, false_alarm=FA, snr_bands=((20.0, 40.0),))
+    m = detectability_map(lab, cfg, workers=2)
+    assert "monitored:peak" in set(m.rates["regime"])
+    assert any("fewer than 3 healthy runs" in n for n in m.notes)
 
 
 def test_run_outcome_is_reproducible(labels):
