@@ -251,6 +251,7 @@ def analyze_file(
     n_std: float = 3.0,
     json_path: str | Path | None = None,
     plot_path: str | Path | None = None,
+    model: Any = None,
 ) -> dict[str, Any]:
     """Read a recording file, analyse it and write the requested outputs.
 
@@ -275,11 +276,15 @@ def analyze_file(
         Write the report there as JSON (NaN and inf written as null).
     plot_path : str or Path, optional
         Write the four-panel figure there (:func:`plot_analysis`).
+    model : diagnose.models.TrainedModel, optional
+        A loaded model (:func:`diagnose.models.load_model`): its spall
+        probability, severity and size with its interval are added under the
+        key ``model``, beside the physics verdict.
 
     Returns
     -------
     dict
-        :func:`analyze_recording`'s result.
+        :func:`analyze_recording`'s result (plus ``model`` with a model).
 
     Raises
     ------
@@ -292,6 +297,8 @@ def analyze_file(
     if not path.exists():
         raise OSError(f"no such file: {path}")
     rec = read_recording(path, fs=fs, tach=tach_channel)
+    if model is not None:  # refuse another gear pair, fs or channel set up front
+        model.check_recording(rec, teeth=teeth)
     healthy = [read_recording(p, fs=fs) for p in baseline] or None
     # the reader strips units from names ("tach (V)" -> "tach"): use its name.
     # A tach it recognised by name is used when no speed is given at all.
@@ -311,6 +318,8 @@ def analyze_file(
         result["rpm_source"] += (
             " - tach column recognised by name (no --rpm or --tach-channel given)"
         )
+    if model is not None:
+        result["model"] = _jsonable(model.predict_recording(rec, teeth=teeth, rpm=rpm))
     _write_outputs(rec, result, json_path, plot_path)
     return result
 

@@ -23,6 +23,7 @@ def format_summary(result: dict[str, Any]) -> str:
             _fault_line(result),
             *_indicator_lines(result),
             _verdict_line(result),
+            *_model_line(result),
         ]
     )
 
@@ -34,6 +35,26 @@ def fmt(value: Any, digits: int = 4) -> str:
     if isinstance(value, str):
         return value
     return f"{value:.{digits}g}"
+
+
+def _model_line(result: dict[str, Any]) -> list[str]:
+    """Describe the trained model's verdict (``gearspall analyze --model``), if any."""
+    m = result.get("model")
+    if not m:
+        return []
+    parts = []
+    if "spall_probability" in m:
+        state = "detected" if m["spall_detected"] else "not detected"
+        parts.append(f"spall probability {fmt(m['spall_probability'], 2)} ({state})")
+    if "severity" in m:
+        parts.append(f"severity {m['severity']}")
+    if "size" in m:
+        v = m["size"]["volume"]
+        parts.append(
+            f"volume {fmt(v['value'], 3)} mm^3 "
+            f"[{fmt(v['lower'], 3)}, {fmt(v['upper'], 3)}] if spalled"
+        )
+    return [f"model {m['model']}: " + "; ".join(parts)]
 
 
 def _recording_lines(result: dict[str, Any]) -> list[str]:

@@ -92,6 +92,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--json", type=Path, metavar="OUT.json", help="write the full report as JSON"
     )
     parser.add_argument(
+        "--model",
+        type=Path,
+        metavar="MODELDIR",
+        help="a model from gearspall train: adds its spall probability, severity "
+        "and size with its interval (JSON key 'model') beside the physics verdict",
+    )
+    parser.add_argument(
         "--plot",
         type=Path,
         metavar="REPORT.png",
@@ -113,6 +120,11 @@ def run(args: argparse.Namespace) -> int:
     # fail before a long analysis, not after it
     _check_output_dir(args.json, "--json")
     _check_output_dir(args.plot, "--plot")
+    model = None
+    if args.model is not None:  # a bad model directory fails before the analysis
+        from diagnose.models.predictor import load_model
+
+        model = load_model(args.model)
     previous = warnings.formatwarning
     warnings.formatwarning = one_line_warning
     try:
@@ -130,6 +142,7 @@ def run(args: argparse.Namespace) -> int:
                 n_std=args.n_std,
                 json_path=args.json,
                 plot_path=args.plot,
+                model=model,
             )
     finally:
         warnings.formatwarning = previous

@@ -1,0 +1,103 @@
+"""The run-level split a model trains on, and the checks that it leaks nothing.
+
+:func:`model_split` wraps :func:`diagnose.splits.split` (the protocol's one
+splitter) with the held-out axes of ``gearspall train --split``:
+``run``, ``speed``, ``cell``, ``spall_size`` and ``machine``. Holding out whole
+monitored machines needs the ``machine_id`` label column; a dataset without it
+is refused in one line. :func:`check_disjoint` asserts what every model here
+relies on: no run id, and no machine id where the column exists, is shared by
+train, validation and test. Windows are cut from the runs of one set only,
+after this split (:mod:`diagnose.models.windows`). On a machine split no
+machine id is shared either; a held-out speed or cell keeps the machine's other
+conditions in training, as the protocol's operating-condition axis intends.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from synth.dataset import Dataset
+
+__all__ = ["SPLIT_AXES", "check_disjoint", "model_split"]
+
+SPLIT_AXES = ("speed", "cell", "spall_size", "machine", "run")
+"""Values of ``gearspall train --split`` (default ``speed``)."""
+
+
+def model_split(
+    dataset: Dataset, by: str, *, seed: int
+) -> dict[str, NDArray[np.int64]]:
+    """Train / validation / test run ids of a dataset, held out along ``by``.
+
+    Parameters
+    ----------
+    dataset : synth.dataset.Dataset
+        The open dataset.
+    by : {"speed", "cell", "spall_size", "machine", "run"}
+        Held-out axis (see :func:`diagnose.splits.split`).
+    seed : int
+        Seed of the random assignments.
+
+    Returns
+    -------
+    dict
+        ``train``, ``validation``, ``test`` (sorted run ids) and, when the
+        split has them, ``test_interpolation`` / ``test_extrapolation`` /
+        ``test_healthy``.
+
+    Raises
+    ------
+    ValueError
+        Unknown axis, a dataset that cannot be split that way (no cells, no
+        levels, no ``machine_id`` column), or sets that share a run or machine.
+    """
+    from diagnose.splits import split
+
+    if by not in SPLIT_AXES:
+        raise ValueError(f"--split must be one of {', '.join(SPLIT_AXES)}, got {by!r}")
+    if by == "machine":
+        if "machine_id" not in dataset.labels.columns:
+            raise ValueError(
+                f"{dataset.url} has no machine_id label column: --split machine "
+                "needs monitored machines (choose speed, cell, spall_size or run)"
+            )
+        if not _splitter_knows_machine():
+            raise ValueError(
+                "this gearspall's diagnose.splits cannot hold out machines yet"
+            )
+    s = split(dataset, by=by, seed=seed)
+    out = {"train": s.train, "validation": s.validation, "test": s.test}
+    for name, ids in s.test_groups.items():
+        out[f"test_{name}"] = np.asarray(ids, dtype=np.int64)
+    check_disjoint(dataset, out, machines=by == "machine")
+    return out
+
+
+def _splitter_knows_machine() -> bool:
+    from diagnose import splits
+
+    return "machine" in getattr(splits, "SPLITS", ())
+
+
+def check_disjoint(
+    dataset: Dataset, sets: dict[str, NDArray[np.int64]], *, machines: bool
+) -> None:
+    """Raise ``ValueError`` if train, validation and test share a run (or a machine).
+
+    Machines are checked with ``machines=True`` (a machine split); a held-out
+    speed or cell keeps a machine's other conditions in training by design.
+    """
+    main = ("train", "validation", "test")
+    ids = {k: set(np.asarray(sets[k]).tolist()) for k in main}
+    for i, a in enumerate(main):
+        for b in main[i + 1 :]:
+            if ids[a] & ids[b]:
+                raise ValueError(f"{a} and {b} share run ids")
+    if machines:
+        machine = dataset.labels["machine_id"]
+        ms = {k: set(machine.loc[sorted(ids[k])].tolist()) for k in main}
+        for i, a in enumerate(main):
+            for b in main[i + 1 :]:
+                if ms[a] & ms[b]:
+                    raise ValueError(f"{a} and {b} share machine ids")
