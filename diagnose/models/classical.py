@@ -11,7 +11,7 @@ with the model one of
 =======  ======================================  ===================================
 model    detect / severity                       size (four standardised outputs)
 =======  ======================================  ===================================
-``rf``   ``RandomForestClassifier`` (300 trees,  ``RandomForestRegressor`` (300
+``rf``   ``RandomForestClassifier`` (200 trees,  ``RandomForestRegressor`` (200
          balanced class weights)                 trees)
 ``hgb``  ``HistGradientBoostingClassifier``      a ``HistGradientBoostingRegressor``
          (balanced class weights)                per output
@@ -40,7 +40,7 @@ CLASSICAL = ("rf", "hgb", "svm")
 """The classical models of ``gearspall train --model``."""
 
 
-def _estimator(model: str, task: str, seed: int) -> Any:
+def _estimator(model: str, task: str, seed: int, trees: int) -> Any:
     from sklearn.compose import TransformedTargetRegressor
     from sklearn.ensemble import (
         HistGradientBoostingClassifier,
@@ -55,11 +55,11 @@ def _estimator(model: str, task: str, seed: int) -> Any:
     if task in ("detect", "severity"):
         return {
             "rf": lambda: RandomForestClassifier(
-                n_estimators=300,
+                n_estimators=trees,
                 class_weight="balanced",
                 min_samples_leaf=2,
                 random_state=seed,
-                n_jobs=1,
+                n_jobs=2,
             ),
             "hgb": lambda: HistGradientBoostingClassifier(
                 class_weight="balanced", random_state=seed
@@ -68,7 +68,7 @@ def _estimator(model: str, task: str, seed: int) -> Any:
         }[model]()
     regressor = {
         "rf": lambda: RandomForestRegressor(
-            n_estimators=300, min_samples_leaf=2, random_state=seed, n_jobs=1
+            n_estimators=trees, min_samples_leaf=2, random_state=seed, n_jobs=2
         ),
         "hgb": lambda: MultiOutputRegressor(
             HistGradientBoostingRegressor(random_state=seed)
@@ -79,7 +79,7 @@ def _estimator(model: str, task: str, seed: int) -> Any:
 
 
 def make_pipeline(
-    model: str, task: str, features: RecordFeatures, *, seed: int
+    model: str, task: str, features: RecordFeatures, *, seed: int, trees: int = 200
 ) -> Pipeline:
     """Return the unfitted pipeline of a classical model for a task.
 
@@ -91,6 +91,8 @@ def make_pipeline(
         The first step.
     seed : int
         ``random_state`` of the forest and the boosting.
+    trees : int, default 200
+        Trees of the random forest (its skops file grows with them) [-].
     """
     from sklearn.impute import SimpleImputer
     from sklearn.preprocessing import StandardScaler
@@ -102,7 +104,7 @@ def make_pipeline(
             ("features", features),
             ("impute", SimpleImputer(strategy="median", keep_empty_features=True)),
             ("scale", StandardScaler()),
-            ("model", _estimator(model, task, seed)),
+            ("model", _estimator(model, task, seed, trees)),
         ]
     )
 

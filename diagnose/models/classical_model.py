@@ -43,6 +43,7 @@ def train_classical(
     n_classes: int,
     seed: int,
     out: Path,
+    trees: int = 200,
     progress: Callable[[str, dict[str, float]], None] | None = None,
 ) -> dict[str, Any]:
     """Fit, save and score the pipelines of the given tasks.
@@ -74,11 +75,20 @@ def train_classical(
     for task in tasks:
         y = _TARGETS[task](lab["train"])
         keep = np.isfinite(y).all(axis=1) if task == "size" else np.ones(len(y), bool)
-        history += _learning_curve(
-            model, task, feats, first, F, lab, keep, seed, n_classes
-        )
-        pipe = make_pipeline(model, task, feats, seed=seed)
+        opts = {"seed": seed, "trees": trees}
+        history += _learning_curve(model, task, feats, first, F, lab, keep, opts)
+        pipe = make_pipeline(model, task, feats, **opts)
         fit_pipeline(pipe, first, F["train"][keep], y[keep])
+        s = pipeline_scores(pipe, F["validation"], task, n_classes)
+        yv = _TARGETS[task](lab["validation"])
+        history.append(
+            {
+                "task": task,
+                "train_fraction": 1.0,
+                "n_train": int(keep.sum()),
+                "val_metric": _metric(task, s, yv),
+            }
+        )
         path = out / f"{task}.skops"
         files[task] = {"path": path.name, "sha256": save_sklearn(pipe, path)}
         for part in ("validation", "test"):
@@ -106,21 +116,21 @@ def _learning_curve(
     F: dict[str, NDArray[np.float64]],
     lab: dict[str, Any],
     keep: NDArray[np.bool_],
-    seed: int,
-    n_classes: int,
+    opts: dict[str, int],
 ) -> list[dict[str, Any]]:
     """Score the pipeline fitted on growing shares of the training runs (validation)."""
     rows = []
     y = _TARGETS[task](lab["train"])
     yv = _TARGETS[task](lab["validation"])
-    order = np.random.default_rng(seed).permutation(len(y))
-    for frac in (0.25, 0.5, 0.75, 1.0):
+    order = np.random.default_rng(opts["seed"]).permutation(len(y))
+    n_classes = int(max(np.nanmax(y), np.nanmax(yv))) + 1 if task != "size" else 0
+    for frac in (0.25, 0.5, 0.75):
         sub = np.sort(order[: max(4, round(frac * len(y)))])
         sub = sub[keep[sub]]
         if task != "size" and len(np.unique(y[sub])) < 2:
             continue
         pipe = fit_pipeline(
-            make_pipeline(model, task, feats, seed=seed), first, F["train"][sub], y[sub]
+            make_pipeline(model, task, feats, **opts), first, F["train"][sub], y[sub]
         )
         s = pipeline_scores(pipe, F["validation"], task, n_classes)
         rows.append(

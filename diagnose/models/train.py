@@ -71,6 +71,8 @@ def train_model(
     representation: str = "angle",
     progress: bool = False,
     cnn_options: dict[str, Any] | None = None,
+    window: dict[str, Any] | None = None,
+    trees: int = 200,
 ) -> dict[str, Any]:
     """Train a model on a dataset and save it to ``out``.
 
@@ -95,6 +97,11 @@ def train_model(
         Show a progress bar with the validation metric.
     cnn_options : dict, optional
         Other :class:`~diagnose.models.cnn_train.CNNSettings` fields.
+    window : dict, optional
+        Other :class:`~diagnose.models.windows.WindowSpec` fields (``length``,
+        ``samples_per_rev``, ``stride``).
+    trees : int, default 200
+        Trees of the random forest (``model="rf"``).
 
     Returns
     -------
@@ -129,6 +136,8 @@ def train_model(
             representation=representation,
             progress=progress,
             cnn_options=cnn_options or {},
+            window=window or {},
+            trees=trees,
             out=tmp,
         )
         config = _config(dataset, sets, layout, model, tasks, seed, split, result)
@@ -174,6 +183,8 @@ def _train(
     representation: str,
     progress: bool,
     cnn_options: dict[str, Any],
+    window: dict[str, Any],
+    trees: int,
     out: Path,
 ) -> dict[str, Any]:
     from tqdm.auto import tqdm
@@ -210,7 +221,7 @@ def _train(
             result = train_cnn_model(
                 dataset,
                 sets,
-                spec=WindowSpec(representation=representation),
+                spec=WindowSpec(representation=representation, **window),
                 settings=settings,
                 progress=step,
                 **common,
@@ -234,6 +245,7 @@ def _train(
             sets,
             model=model,
             teeth=tuple(layout["gear_pair"]["teeth"]),
+            trees=trees,
             progress=done,
             **common,
         )
