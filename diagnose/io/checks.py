@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from diagnose.io.rates import RateError, check_rate_range
 from diagnose.io.recording import RecordingWarning, fail
 
 __all__ = [
@@ -27,7 +28,9 @@ __all__ = [
     "JITTER_WARN",
     "check_clipping",
     "check_finite",
+    "check_fs_argument",
     "check_sampling",
+    "check_time_like",
     "resolve_fs",
 ]
 
@@ -37,6 +40,8 @@ FS_TOLERANCE = 0.01
 JITTER_WARN = 0.01
 _NONUNIFORM = 0.5  # max |dt_i - mean dt| / mean dt above which we refuse [-]
 _CLIP_MIN_RUN = 4  # consecutive samples at the max/min that count as clipping
+_RAMP_MIN_SAMPLES = 32  # shorter channels are not judged as time ramps
+_TIME_STEPS = (("s", 1.0),)  # ms counts look like sample counters at 1 kHz
 
 
 def check_finite(
@@ -132,9 +137,75 @@ def check_clipping(
                 )
 
 
+def check_time_like(
+    data: NDArray[np.float64],
+    fs: float,
+    *,
+    names: Sequence[str],
+    source: str | Path,
+    stacklevel: int = 2,
+) -> None:
+    """Warn about a data channel that is a time ramp: it rises by 1/fs per sample.
+
+    A time column the reader did not recognise (a damaged or unusual header)
+    would otherwise be analysed as a signal. The test is O(1) for real
+    signals: only a channel whose ends already look like a ramp is diffed.
+    """
+    n = data.shape[1]
+    if n < _RAMP_MIN_SAMPLES:
+        return
+    for k in range(data.shape[0]):
+        x = data[k]
+        step = (x[-1] - x[0]) / (n - 1)
+        if not (step > 0 and x[1] - x[0] > 0 and x[-1] - x[-2] > 0):
+            continue
+        if (
+            abs((x[1] - x[0]) / step - 1.0) > 1e-3
+            or abs((x[-1] - x[-2]) / step - 1) > 1e-3
+        ):
+            continue
+        unit = next(
+            (u for u, per_s in _TIME_STEPS if abs(step * fs / per_s - 1.0) < 1e-3), None
+        )
+        if unit is None:
+            continue  # a ramp, but not at this fs (a sample counter, a sweep)
+        d = np.diff(x)
+        if np.all(np.abs(d / step - 1.0) < 1e-3):
+            warnings.warn(
+                f"{Path(source).name}: channel {names[k]!r} rises by 1/fs every "
+                f"sample (in {unit}): is it a time column? name it like "
+                f"'time [{unit}]'",
+                RecordingWarning,
+                stacklevel=stacklevel + 1,
+            )
+
+
+def check_fs_argument(fs: object) -> float | None:
+    """Return the caller's ``fs`` [Hz] as a float; ValueError unless finite and > 0.
+
+    ``True`` is not 1 Hz: booleans are refused like any non-number.
+    """
+    if fs is None:
+        return None
+    if isinstance(fs, bool) or not isinstance(
+        fs, int | float | np.floating | np.integer
+    ):
+        raise ValueError(f"fs must be a finite number > 0 Hz, got {fs!r}")
+    if not (math.isfinite(fs) and fs > 0):
+        raise ValueError(f"fs must be a finite number > 0 Hz, got {fs!r}")
+    return float(fs)
+
+
+def _in_range(hz: float, what: str, source: str | Path) -> float:
+    try:
+        return check_rate_range(hz, what)
+    except RateError as exc:
+        fail(source, "", str(exc))
+
+
 def resolve_fs(
     fs: float | None,
-    meta_fs: tuple[float, str] | None,
+    meta_fs: tuple[float, str] | tuple[float, str, str] | None,
     fs_time: float | None,
     *,
     source: str | Path,
@@ -146,8 +217,9 @@ def resolve_fs(
     ----------
     fs : float or None
         The caller's sampling rate [Hz].
-    meta_fs : (float, str) or None
-        The metadata's rate [Hz] and the key that gave it.
+    meta_fs : (float, str) or (float, str, str) or None
+        The metadata's rate [Hz], the key that gave it and, optionally, how
+        it was settled (:func:`diagnose.io.metadata.metadata_fs`).
     fs_time : float or None
         The rate from the time stamps [Hz].
     source : str or Path
@@ -160,7 +232,8 @@ def resolve_fs(
     (float, str)
         The rate [Hz] and where it came from (``"caller"``, ``"metadata
         'fs'"``, ``"time column 'time'"``); a RecordingError if two sources
-        disagree by more than :data:`FS_TOLERANCE` or there is none.
+        disagree by more than :data:`FS_TOLERANCE`, if a rate from the file
+        lies outside 1 Hz ... 10 MHz, or if there is none.
     """
     where_time = f"time column {time_name!r}" if time_name is not None else ""
     if fs is not None:
@@ -187,9 +260,12 @@ def resolve_fs(
                 f"metadata {meta_fs[1]!r} says {meta_fs[0]:g} Hz but the {where_time} "
                 f"gives {fs_time:.6g} Hz",
             )
-        return meta_fs[0], f"metadata {meta_fs[1]!r}"
+        note = f" ({meta_fs[2]})" if len(meta_fs) > 2 else ""
+        return _in_range(meta_fs[0], f"metadata {meta_fs[1]!r}", source), (
+            f"metadata {meta_fs[1]!r}{note}"
+        )
     if fs_time is not None:
-        return fs_time, where_time
+        return _in_range(fs_time, f"the {where_time}", source), where_time
     fail(
         source,
         "",
