@@ -64,4 +64,6 @@ def test_ece_is_zero_for_calibrated_and_large_for_overconfident(rng):
 
 def test_ece_of_an_exact_case():
     # one bin at confidence 0.9 holding 4 runs, 3 right: |0.75 - 0.9| = 0.15
-    assert_allclose(expected_calibration_error([0.9, 0.9, 0.1, 0.1], [1, 0, 0, 0]), 0.15)
+    assert_allclose(
+        expected_calibration_error([0.9, 0.9, 0.1, 0.1], [1, 0, 0, 0]), 0.15
+    )

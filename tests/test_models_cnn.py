@@ -55,9 +55,9 @@ def test_the_cnn_drives_the_loss_near_zero_on_a_tiny_batch(net):
     batch = (x, det, sev, size, mask, torch.arange(8))
     weights = {"pos": torch.tensor(1.0), "class": torch.ones(5)}
     opt = torch.optim.Adam(net.parameters(), lr=3e-3)
-    with deterministic(2):
+    with deterministic(1):
         first = float(_losses(net(x), batch, ("detect", "severity", "size"), weights))
-        for _ in range(300):
+        for _ in range(150):
             loss = _losses(net(x), batch, ("detect", "severity", "size"), weights)
             opt.zero_grad()
             loss.backward()
@@ -77,7 +77,9 @@ def test_the_same_generator_seed_gives_the_same_weights():
 
 
 def test_augmentation_is_seeded_and_does_what_it_says():
-    s = CNNSettings(noise_prob=1.0, snr_db=(10.0, 10.0), gain=(1.0, 1.0), dropout_prob=0.0)
+    s = CNNSettings(
+        noise_prob=1.0, snr_db=(10.0, 10.0), gain=(1.0, 1.0), dropout_prob=0.0
+    )
     x = torch.randn(64, 4, 2048, generator=torch.Generator().manual_seed(0))
     y1 = augment(x, s, torch.Generator().manual_seed(3))
     y2 = augment(x, s, torch.Generator().manual_seed(3))

@@ -11,7 +11,7 @@ module                 owns
 ``tasks``              the tasks (detect, severity, size) and their targets
 ``runsplit``           the run-level split of ``--split`` and its leak checks
 ``windows``            the CNN input (raw or angle-resampled) and its windows
-``record_features``    per-channel GearFeatures of records with a tach; the memo
+``record_features``    tach-aware GearFeatures of dataset records; the memo
 ``classical``          the scikit-learn pipelines (rf, hgb, svm)
 ``classical_model``    training, saving and applying them
 ``cnn``                ``SpallNet``, parameter and MAC counts (torch)

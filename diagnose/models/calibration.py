@@ -146,12 +146,15 @@ def conformal_halfwidth(residuals: ArrayLike, alpha: float = 0.1) -> float:
     >>> conformal_halfwidth(np.arange(1.0, 20.0), alpha=0.1)  # k = 18 of 19
     18.0
     """
-    r = np.sort(np.abs(np.asarray(residuals, dtype=np.float64)))
+    from diagnose.thresholds import conformal_threshold, min_healthy_runs
+
+    r = np.abs(np.asarray(residuals, dtype=np.float64)).ravel()
     r = r[np.isfinite(r)]
     if not 0 < alpha < 1:
         raise ValueError(f"alpha must be in (0, 1), got {alpha!r}")
-    k = math.ceil((r.size + 1) * (1 - alpha))
-    return math.inf if k > r.size else float(r[k - 1])
+    if r.size < min_healthy_runs(alpha):  # k > n: no finite order statistic
+        return math.inf
+    return conformal_threshold(r, alpha)  # the same order-statistic rule
 
 
 def expected_calibration_error(

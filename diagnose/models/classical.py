@@ -2,7 +2,7 @@
 
 For every task the pipeline is
 
-``RecordFeatures`` (GearFeatures on each accelerometer channel, tach speed)
+``GearFeatures`` (every accelerometer channel, order-tracked from the tach)
 → ``SimpleImputer`` (median; the TSA features of a too-short record are NaN)
 → ``StandardScaler`` → the model,
 
@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 from sklearn.pipeline import Pipeline
 
-from diagnose.models.record_features import RecordFeatures
+from diagnose.features import GearFeatures
 
 __all__ = ["CLASSICAL", "fit_pipeline", "make_pipeline", "pipeline_scores"]
 
@@ -79,7 +79,7 @@ def _estimator(model: str, task: str, seed: int, trees: int) -> Any:
 
 
 def make_pipeline(
-    model: str, task: str, features: RecordFeatures, *, seed: int, trees: int = 200
+    model: str, task: str, features: GearFeatures, *, seed: int, trees: int = 200
 ) -> Pipeline:
     """Return the unfitted pipeline of a classical model for a task.
 
@@ -87,7 +87,7 @@ def make_pipeline(
     ----------
     model : {"rf", "hgb", "svm"}
     task : {"detect", "severity", "size"}
-    features : RecordFeatures
+    features : GearFeatures
         The first step.
     seed : int
         ``random_state`` of the forest and the boosting.

@@ -18,10 +18,11 @@ from numpy.typing import NDArray
 from diagnose.models.classical import fit_pipeline, make_pipeline, pipeline_scores
 from diagnose.models.persist import load_sklearn, save_sklearn
 from diagnose.models.predictions import Scores
+from diagnose.features import GearFeatures
 from diagnose.models.record_features import (
-    RecordFeatures,
     constant_speed_tach,
     feature_matrix,
+    record_features,
 )
 from diagnose.models.tasks import detect_target, severity_target, size_target
 from synth.dataset import Dataset
@@ -55,12 +56,10 @@ def train_classical(
         (validation and test :class:`Scores`) and ``history`` (learning curve
         rows: training fraction, task, validation metric).
     """
-    feats = RecordFeatures(
-        fs=float(dataset.fs), z_pinion=teeth[0], z_gear=teeth[1], channels=channels
-    )
+    feats = record_features(dataset.fs, teeth, channels, tach)
     ids = {k: sets[k] for k in ("train", "validation", "test")}
     every = np.concatenate(list(ids.values()))
-    F_all = feature_matrix(dataset, every, feats, tach)
+    F_all = feature_matrix(dataset, every, feats)
     F = dict(
         zip(
             ids,
@@ -97,7 +96,7 @@ def train_classical(
             progress(task, history[-1])
     return {
         "config": {
-            "features": feats.get_params() | {"channels": list(channels)},
+            "features": feats.get_params() | {"channels": list(feats.channels)},
             "files": files,
         },
         "scores": {
@@ -111,7 +110,7 @@ def train_classical(
 def _learning_curve(
     model: str,
     task: str,
-    feats: RecordFeatures,
+    feats: GearFeatures,
     first: NDArray[np.float32],
     F: dict[str, NDArray[np.float64]],
     lab: dict[str, Any],
@@ -173,7 +172,7 @@ class ClassicalModel:
     def scores_dataset(self, dataset: Dataset, run_ids: NDArray[np.int64]) -> Scores:
         """Scores of some runs of a dataset."""
         feats = next(iter(self.pipes.values())).steps[0][1]
-        return self._from_features(feature_matrix(dataset, run_ids, feats, self.tach))
+        return self._from_features(feature_matrix(dataset, run_ids, feats))
 
     def scores_record(
         self,

@@ -101,7 +101,7 @@ def augment(
     Per window: white noise at an SNR uniform on ``s.snr_db`` re the window's
     power (with probability ``s.noise_prob``); per channel: a log-uniform
     gain on ``s.gain`` and, with probability ``s.dropout_prob``, zeroing
-    (never every channel of a window).
+    (a window that loses every channel keeps one at random).
     """
     b, c, _ = x.shape
     opts = {"generator": generator, "dtype": x.dtype}
@@ -114,7 +114,10 @@ def augment(
     g_lo, g_hi = math.log(s.gain[0]), math.log(s.gain[1])
     x = x * torch.exp(g_lo + (g_hi - g_lo) * torch.rand((b, c, 1), **opts))
     keep = torch.rand((b, c, 1), **opts) >= s.dropout_prob
-    keep[keep.sum(dim=1, keepdim=True).expand_as(keep) == 0] = True
+    # a window that lost every channel keeps one, drawn at random
+    spare = torch.randint(c, (b,), generator=generator)
+    lost = ~keep.any(dim=1)[:, 0]
+    keep[lost, spare[lost], 0] = True
     return x * keep
 
 

@@ -42,7 +42,7 @@ __all__ = [
 ]
 
 SKLEARN_TRUSTED: tuple[str, ...] = (
-    "diagnose.models.record_features.RecordFeatures",
+    "diagnose.features.GearFeatures",
     "numpy.dtype",
     "sklearn.ensemble._hist_gradient_boosting.predictor.TreePredictor",
     "sklearn.tree._tree.Tree",

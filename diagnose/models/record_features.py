@@ -1,18 +1,17 @@
-"""Gear features of multi-channel records with a tach, as a scikit-learn transformer.
+"""The classical models' first step: tach-aware GearFeatures of dataset records.
 
-:class:`RecordFeatures` maps records of shape ``(n_records, n_channels + 1,
-n_samples)`` (the accelerometer channels, then the pinion tach) to
-``(n_records, n_channels * len(FEATURE_NAMES))``: the features of
-:class:`diagnose.features.GearFeatures` on every accelerometer channel, named
-``{channel}_{feature}``. Each record's nominal pinion speed is its mean tach
-rate (one pulse per revolution), refined on the mesh line by ``GearFeatures``.
-A recording without a tach but with a known constant speed gets a pulse train
-at that speed (:func:`constant_speed_tach`).
+:func:`record_features` configures :class:`diagnose.features.GearFeatures` for
+records of shape ``(n_records, n_channels + 1, n_samples)``: the
+accelerometer channels, then the pinion tach (one pulse per revolution).
+Every record is order-tracked from its own tach edges, and every
+accelerometer channel gets its own :data:`~diagnose.features.CHANNEL_FEATURES`,
+named ``{channel}__{feature}``. A recording without a tach but with a known
+constant speed gets a pulse train at that speed (:func:`constant_speed_tach`).
 
-This is the classical models' first step. It learns nothing in ``fit``
-(GearFeatures is stateless), so it cannot leak information from any set of
-runs; :func:`feature_matrix` computes it over a dataset's runs in batches and
-in parallel, without loading the dataset, and memoises the result on disk.
+GearFeatures learns nothing in ``fit``, so it cannot leak information from
+any set of runs; :func:`feature_matrix` computes it over a dataset's runs in
+batches and in parallel, without loading the dataset, and memoises the
+result on disk.
 """
 
 from __future__ import annotations
@@ -20,104 +19,41 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
-from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.validation import check_is_fitted
+from numpy.typing import NDArray
 
+from diagnose.features import GearFeatures
 from synth.dataset import Dataset
 
-__all__ = ["RecordFeatures", "constant_speed_tach", "feature_matrix"]
+__all__ = ["constant_speed_tach", "feature_matrix", "record_features"]
 
 
-class RecordFeatures(TransformerMixin, BaseEstimator):
-    """Per-channel :class:`~diagnose.features.GearFeatures` of records with a tach.
+def record_features(
+    fs: float, teeth: tuple[int, int], channels: Sequence[str], tach: str
+) -> GearFeatures:
+    """Return the GearFeatures of records holding ``channels`` then ``tach``.
 
     Parameters
     ----------
-    fs : float, default 10000.0
+    fs : float
         Sampling rate [Hz].
-    z_pinion, z_gear : int, default 27, 31
-        Tooth counts [-].
-    channels : tuple of str, default ("acc",)
-        Names of the accelerometer channels, in input order; the tach follows
-        them in the input.
-    speed_tolerance : float, default 0.02
-        Relative range within which GearFeatures refines the tach's speed [-].
-
-    Attributes
-    ----------
-    n_features_in_ : int
-        Channels of the input, tach included.
+    teeth : (int, int)
+        Pinion and gear tooth counts [-].
+    channels : sequence of str
+        Accelerometer channels, in input order.
+    tach : str
+        Name of the tach row, the last of every record.
     """
-
-    def __init__(
-        self,
-        fs: float = 10_000.0,
-        z_pinion: int = 27,
-        z_gear: int = 31,
-        channels: tuple[str, ...] = ("acc",),
-        speed_tolerance: float = 0.02,
-    ) -> None:
-        self.fs = fs
-        self.z_pinion = z_pinion
-        self.z_gear = z_gear
-        self.channels = channels
-        self.speed_tolerance = speed_tolerance
-
-    def _check(self, X: ArrayLike) -> NDArray[np.float64]:
-        X = np.asarray(X, dtype=np.float64)
-        if X.ndim != 3 or X.shape[1] != len(self.channels) + 1:
-            raise ValueError(
-                f"records must have shape (n, {len(self.channels) + 1}, n_samples) "
-                f"(channels {', '.join(self.channels)}, then the tach), got {X.shape}"
-            )
-        return X
-
-    def fit(self, X: ArrayLike, y: object = None) -> RecordFeatures:
-        """Check the shape of ``X``; learn nothing else."""
-        X = self._check(X)
-        self.n_features_in_ = X.shape[1]
-        return self
-
-    def transform(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Return the features, shape (n_records, n_channels * 38)."""
-        from diagnose.features import GearFeatures
-        from diagnose.tach import tach_pulse_times
-
-        check_is_fitted(self)
-        X = self._check(X)
-        rpm = np.array(
-            [60.0 / np.mean(np.diff(tach_pulse_times(r[-1], self.fs))) for r in X]
-        )
-        gf = GearFeatures(
-            fs=self.fs,
-            z_pinion=self.z_pinion,
-            z_gear=self.z_gear,
-            rpm="column",
-            speed_tolerance=self.speed_tolerance,
-        )
-        parts = []
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # NaN TSA of short records
-            for c in range(len(self.channels)):
-                parts.append(gf.fit_transform(np.column_stack([X[:, c], rpm])))
-        return np.hstack(parts)
-
-    def get_feature_names_out(
-        self, input_features: object = None
-    ) -> NDArray[np.object_]:
-        """``{channel}_{feature}`` for every channel and GearFeatures feature."""
-        from diagnose.features import FEATURE_NAMES
-
-        check_is_fitted(self)
-        return np.asarray(
-            [f"{c}_{f}" for c in self.channels for f in FEATURE_NAMES], dtype=object
-        )
+    return GearFeatures(
+        fs=float(fs),
+        z_pinion=int(teeth[0]),
+        z_gear=int(teeth[1]),
+        channels=(*channels, tach),
+        tach=tach,
+    )
 
 
 def constant_speed_tach(n_samples: int, fs: float, rpm: float) -> NDArray[np.float64]:
@@ -130,17 +66,20 @@ def constant_speed_tach(n_samples: int, fs: float, rpm: float) -> NDArray[np.flo
 def _batch(
     url: str, ids: NDArray[np.int64], names: list[str], params: dict[str, object]
 ) -> NDArray[np.float64]:
+    import warnings
+
     from synth.dataset import open_dataset
 
     X = open_dataset(url).load(ids, names)
-    return RecordFeatures(**params).fit(X).transform(X)  # type: ignore[arg-type]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # NaN TSA of short records
+        return GearFeatures(**params).fit_transform(X)  # type: ignore[arg-type]
 
 
 def feature_matrix(
     dataset: Dataset,
     run_ids: Sequence[int] | NDArray[np.int64],
-    features: RecordFeatures,
-    tach: str,
+    features: GearFeatures,
     *,
     n_jobs: int = 2,
     batch_size: int = 16,
@@ -152,10 +91,8 @@ def feature_matrix(
     ----------
     dataset : synth.dataset.Dataset
     run_ids : sequence of int
-    features : RecordFeatures
-        Its ``channels`` are read, with ``tach`` after them.
-    tach : str
-        Name of the tach channel.
+    features : GearFeatures
+        From :func:`record_features`: its ``channels`` (the tach last) are read.
     n_jobs : int, default 2
         Worker processes (joblib) [-].
     batch_size : int, default 16
@@ -176,7 +113,7 @@ def feature_matrix(
     ids = np.asarray(run_ids, dtype=np.int64)
     params = features.get_params()
     key = json.dumps(
-        {"manifest": manifest_hash(dataset.manifest), "params": params, "tach": tach},
+        {"manifest": manifest_hash(dataset.manifest), "params": params},
         sort_keys=True,
         default=list,
     )
@@ -192,7 +129,7 @@ def feature_matrix(
             known = dict(zip(z["run_ids"].tolist(), z["features"], strict=True))
     todo = np.array([i for i in ids.tolist() if i not in known], dtype=np.int64)
     if todo.size:
-        names = [*features.channels, tach]
+        names = list(features.channels)
         batches = [todo[i : i + batch_size] for i in range(0, todo.size, batch_size)]
         out = Parallel(n_jobs=n_jobs)(
             delayed(_batch)(dataset.url, b, names, params) for b in batches

@@ -7,9 +7,9 @@ monitored machines needs the ``machine_id`` label column; a dataset without it
 is refused in one line. :func:`check_disjoint` asserts what every model here
 relies on: no run id, and no machine id where the column exists, is shared by
 train, validation and test. Windows are cut from the runs of one set only,
-after this split (:mod:`diagnose.models.windows`). On a machine split no
-machine id is shared either; a held-out speed or cell keeps the machine's other
-conditions in training, as the protocol's operating-condition axis intends.
+after this split (:mod:`diagnose.models.windows`). The splitter keeps every
+machine on one side whatever the axis (a monitored machine's records on
+training cells join the test side as its context), and the check asserts it.
 """
 
 from __future__ import annotations
@@ -62,22 +62,12 @@ def model_split(
                 f"{dataset.url} has no machine_id label column: --split machine "
                 "needs monitored machines (choose speed, cell, spall_size or run)"
             )
-        if not _splitter_knows_machine():
-            raise ValueError(
-                "this gearspall's diagnose.splits cannot hold out machines yet"
-            )
     s = split(dataset, by=by, seed=seed)
     out = {"train": s.train, "validation": s.validation, "test": s.test}
     for name, ids in s.test_groups.items():
         out[f"test_{name}"] = np.asarray(ids, dtype=np.int64)
-    check_disjoint(dataset, out, machines=by == "machine")
+    check_disjoint(dataset, out, machines="machine_id" in dataset.labels.columns)
     return out
-
-
-def _splitter_knows_machine() -> bool:
-    from diagnose import splits
-
-    return "machine" in getattr(splits, "SPLITS", ())
 
 
 def check_disjoint(
@@ -85,8 +75,8 @@ def check_disjoint(
 ) -> None:
     """Raise ``ValueError`` if train, validation and test share a run (or a machine).
 
-    Machines are checked with ``machines=True`` (a machine split); a held-out
-    speed or cell keeps a machine's other conditions in training by design.
+    Machines are checked with ``machines=True`` (the dataset has a
+    ``machine_id`` column).
     """
     main = ("train", "validation", "test")
     ids = {k: set(np.asarray(sets[k]).tolist()) for k in main}

@@ -6,16 +6,14 @@ Two representations of a run (``WindowSpec.representation``):
     the accelerometer samples as recorded, ``fs`` samples per second;
 ``"angle"``
     the same channels resampled to ``samples_per_rev`` samples per pinion
-    revolution between the tach's once-per-revolution pulses (the order
-    domain of computed order tracking [1]_): the spalled tooth then passes at
-    the same place in every revolution whatever the speed, and a window of
-    ``length`` samples always spans ``length / samples_per_rev`` revolutions.
-    The angle of each output sample is interpolated linearly in pulse index
-    (constant speed within a revolution), the signal is read there by linear
-    interpolation, and when the angular rate falls below ``fs`` the channels
-    are first low-pass filtered (zero-phase 8th-order Butterworth at 40 % of
-    the slowest angular sampling rate). Without a tach, a constant ``rpm``
-    gives the pulse times.
+    revolution from the tach's once-per-revolution pulses, by
+    :func:`diagnose.tsa.angular_resample` (computed order tracking [1]_: a
+    spline of time versus angle through the pulses, the signal read there by
+    B-spline interpolation, low-pass filtered first where the angular rate
+    falls below ``fs``): the spalled tooth then passes at the same place in
+    every revolution whatever the speed, and a window of ``length`` samples
+    always spans ``length / samples_per_rev`` revolutions. Without a tach, a
+    constant ``rpm`` gives the angle.
 
 Windows are cut from a run's input after the run-level split
 (:mod:`diagnose.models.runsplit`): a window never mixes runs, and all windows
@@ -116,46 +114,26 @@ def model_input(
         raise ValueError(f"acc must have shape (n_channels, n_samples), got {x.shape}")
     if spec.representation == "raw":
         return x.astype(np.float32)
-    pulses = _pulse_times(x.shape[1], fs, tach, rpm)
-    return _angle_resample(x, fs, pulses, spec.samples_per_rev).astype(np.float32)
+    from diagnose.tach import tach_pulse_times
+    from diagnose.tsa import angular_resample
 
-
-def _pulse_times(
-    n: int, fs: float, tach: NDArray[np.floating] | None, rpm: float | None
-) -> NDArray[np.float64]:
     if tach is not None:
-        from diagnose.tach import tach_pulse_times
-
-        return tach_pulse_times(np.asarray(tach, dtype=np.float64), fs)
-    if rpm is None or not rpm > 0:
+        clock: dict[str, Any] = {
+            "pulse_times": tach_pulse_times(np.asarray(tach, np.float64), fs)
+        }
+        if clock["pulse_times"].size < 2:
+            raise ValueError(
+                "the record holds less than one complete pinion revolution "
+                "between tach pulses"
+            )
+    elif rpm is not None and rpm > 0:
+        clock = {"rpm": rpm}
+    else:
         raise ValueError(
             "the angle representation needs a pinion tach or a speed (rpm > 0)"
         )
-    period = 60.0 / rpm
-    return np.arange(0.0, (n - 1) / fs + 1e-12, period)
-
-
-def _angle_resample(
-    x: NDArray[np.float64], fs: float, pulses: NDArray[np.float64], spr: int
-) -> NDArray[np.float64]:
-    if pulses.size < 2:
-        raise ValueError(
-            "the record holds less than one complete pinion revolution between "
-            "tach pulses"
-        )
-    n = x.shape[1]
-    n_rev = pulses.size - 1
-    angle = np.arange(n_rev * spr) / spr  # revolutions since the first pulse
-    t = np.interp(angle, np.arange(pulses.size), pulses)
-    slowest = spr / float(np.max(np.diff(pulses)))  # angular samples per second
-    if slowest < fs:
-        from scipy.signal import butter, sosfiltfilt
-
-        sos = butter(8, 0.4 * slowest, fs=fs, output="sos")
-        x = sosfiltfilt(sos, x, axis=-1)
-    pos = np.clip(t * fs, 0.0, n - 1.0)
-    grid = np.arange(n, dtype=np.float64)
-    return np.stack([np.interp(pos, grid, ch) for ch in x])
+    revs, _, _ = angular_resample(x, fs, samples_per_rev=spec.samples_per_rev, **clock)
+    return revs.reshape(x.shape[0], -1).astype(np.float32)
 
 
 def window_starts(n: int, length: int, stride: int) -> NDArray[np.int64]:
