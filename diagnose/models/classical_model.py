@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from diagnose.features import GearFeatures
 from diagnose.models.classical import fit_pipeline, make_pipeline, pipeline_scores
 from diagnose.models.persist import load_sklearn, save_sklearn
 from diagnose.models.predictions import Scores
-from diagnose.features import GearFeatures
 from diagnose.models.record_features import (
     constant_speed_tach,
     feature_matrix,

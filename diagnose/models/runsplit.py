@@ -2,9 +2,9 @@
 
 :func:`model_split` wraps :func:`diagnose.splits.split` (the protocol's one
 splitter) with the held-out axes of ``gearspall train --split``:
-``run``, ``speed``, ``cell``, ``spall_size`` and ``machine``. Holding out whole
-monitored machines needs the ``machine_id`` label column; a dataset without it
-is refused in one line. :func:`check_disjoint` asserts what every model here
+``run``, ``speed``, ``cell``, ``spall_size`` and ``machine`` (a dataset
+without the ``machine_id`` column counts each progression, else each run, as a
+machine). :func:`check_disjoint` asserts what every model here
 relies on: no run id, and no machine id where the column exists, is shared by
 train, validation and test. Windows are cut from the runs of one set only,
 after this split (:mod:`diagnose.models.windows`). The splitter keeps every
@@ -50,18 +50,12 @@ def model_split(
     ------
     ValueError
         Unknown axis, a dataset that cannot be split that way (no cells, no
-        levels, no ``machine_id`` column), or sets that share a run or machine.
+        levels), or sets that share a run or machine.
     """
     from diagnose.splits import split
 
     if by not in SPLIT_AXES:
         raise ValueError(f"--split must be one of {', '.join(SPLIT_AXES)}, got {by!r}")
-    if by == "machine":
-        if "machine_id" not in dataset.labels.columns:
-            raise ValueError(
-                f"{dataset.url} has no machine_id label column: --split machine "
-                "needs monitored machines (choose speed, cell, spall_size or run)"
-            )
     s = split(dataset, by=by, seed=seed)
     out = {"train": s.train, "validation": s.validation, "test": s.test}
     for name, ids in s.test_groups.items():
