@@ -108,9 +108,35 @@ def _canonical_skops(data: bytes) -> bytes:
     return out.getvalue()
 
 
+def _skops_io() -> Any:
+    """Import ``skops.io`` without importing torch.
+
+    On import skops lists scikit-learn's estimators
+    (``sklearn.utils.discovery.all_estimators``), which walks and imports every
+    scikit-learn package, among them the torch adapter of the bundled
+    array-API layer, and that imports torch (seconds, and against "torch loads
+    only for a CNN"). A ``None`` entry in ``sys.modules`` makes that one
+    import fail, which the walk skips; the estimator list is the same.
+    """
+    import sys
+
+    if "skops.io" in sys.modules:
+        return sys.modules["skops.io"]
+    key = "sklearn.externals.array_api_compat.torch"
+    blocked = key not in sys.modules
+    if blocked:
+        sys.modules[key] = None  # type: ignore[assignment]
+    try:
+        import skops.io as sio
+    finally:
+        if blocked and sys.modules.get(key, 0) is None:
+            del sys.modules[key]
+    return sio
+
+
 def save_sklearn(obj: Any, path: Path) -> str:
     """Write a scikit-learn object with skops; return the file's SHA-256."""
-    import skops.io as sio
+    sio = _skops_io()
 
     data = _canonical_skops(sio.dumps(obj))
     path.write_bytes(data)
@@ -125,7 +151,7 @@ def load_sklearn(path: Path, sha256: str) -> Any:
     ModelFileError
         Hash mismatch, not a skops file, or a type outside the trusted set.
     """
-    import skops.io as sio
+    sio = _skops_io()
 
     data = _read_checked(path, sha256)
     if not zipfile.is_zipfile(io.BytesIO(data)):

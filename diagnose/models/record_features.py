@@ -30,6 +30,9 @@ from synth.dataset import Dataset
 
 __all__ = ["constant_speed_tach", "feature_matrix", "record_features"]
 
+_PARALLEL_RUNS = 64
+"""Fewer runs to compute are computed in this process (about 0.2 s a run)."""
+
 
 def record_features(
     fs: float, teeth: tuple[int, int], channels: Sequence[str], tach: str
@@ -94,7 +97,7 @@ def feature_matrix(
     features : GearFeatures
         From :func:`record_features`: its ``channels`` (the tach last) are read.
     n_jobs : int, default 2
-        Worker processes (joblib) [-].
+        Worker processes (joblib) for 64 runs or more [-].
     batch_size : int, default 16
         Runs per batch [-].
     cache_dir : path, optional
@@ -131,9 +134,12 @@ def feature_matrix(
     if todo.size:
         names = list(features.channels)
         batches = [todo[i : i + batch_size] for i in range(0, todo.size, batch_size)]
-        out = Parallel(n_jobs=n_jobs)(
-            delayed(_batch)(dataset.url, b, names, params) for b in batches
-        )
+        if n_jobs > 1 and todo.size >= _PARALLEL_RUNS:
+            out = Parallel(n_jobs=n_jobs)(
+                delayed(_batch)(dataset.url, b, names, params) for b in batches
+            )
+        else:  # starting workers costs more than a few runs' features
+            out = [_batch(dataset.url, b, names, params) for b in batches]
         for b, f in zip(batches, out, strict=True):
             known.update(zip(b.tolist(), f, strict=True))
         _save_memo(path, known)

@@ -13,12 +13,12 @@ from toy import ToySimulator
 
 from synth.dataset import Plan, SpallSize, generate_dataset
 
-__all__ = ["FAST_CNN", "SMALL_WINDOW", "make_dataset", "model_plan"]
+__all__ = ["FAST_CNN", "SMALL_WINDOW", "make_dataset", "model_plan", "write_run_csv"]
 
 SMALL_WINDOW = {"length": 512, "samples_per_rev": 128, "stride": 256}
 """CNN windows for 0.6 s toy runs (a quarter of the defaults)."""
 
-FAST_CNN = {"windows_per_run": 4, "patience": 2, "batch_size": 32}
+FAST_CNN = {"windows_per_run": 4, "patience": 2, "batch_size": 32, "threads": 1}
 """CNN settings that keep a test epoch under a second."""
 
 
@@ -47,4 +47,20 @@ def make_dataset(path: Path, plan: Plan | None = None, seed: int = 1) -> Path:
     generate_dataset(
         path, plan or model_plan(), seed=seed, workers=1, simulator=ToySimulator()
     )
+    return path
+
+
+def write_run_csv(dataset: object, run_id: int, path: Path) -> Path:
+    """Write one dataset run as a CSV recording (time, channels, tach) for analyze."""
+    import numpy as np
+
+    names = list(dataset.channels)  # type: ignore[attr-defined]
+    units = list(dataset.units)  # type: ignore[attr-defined]
+    fs = float(dataset.fs)  # type: ignore[attr-defined]
+    x = dataset.load([run_id], names)[0]  # type: ignore[attr-defined]
+    t = np.arange(x.shape[1]) / fs
+    header = ["time [s]", *(f"{n} [{u}]" for n, u in zip(names, units, strict=True))]
+    with open(path, "w") as fh:
+        fh.write(f"# sample_rate_hz: {fs:g}\n" + ",".join(header) + "\n")
+        np.savetxt(fh, np.column_stack([t, x.T]), delimiter=",", fmt="%.9g")
     return path
