@@ -67,7 +67,11 @@ def fit_platt(z: ArrayLike, y: ArrayLike) -> tuple[float, float]:
     a, b : float
         Slope and offset. Platt's smoothed targets
         :math:`(N_+ + 1)/(N_+ + 2)` and :math:`1/(N_- + 2)` keep them finite
-        when the validation runs are perfectly separated.
+        when the validation runs are perfectly separated. The slope is kept
+        :math:`a \\ge 0`: calibration may flatten the model's ranking of the
+        runs (a useless score gives a constant probability) but never
+        reverses it, which would be learning the detector on the validation
+        runs.
     """
     from scipy.optimize import minimize
 
@@ -82,7 +86,9 @@ def fit_platt(z: ArrayLike, y: ArrayLike) -> tuple[float, float]:
         # log(1 + e^s) - t s, stably
         return float(np.sum(np.logaddexp(0.0, s) - t * s))
 
-    res = minimize(nll, np.array([1.0, 0.0]), method="BFGS")
+    res = minimize(
+        nll, np.array([1.0, 0.0]), method="L-BFGS-B", bounds=[(0.0, None), (None, None)]
+    )
     return float(res.x[0] / scale), float(res.x[1])
 
 
