@@ -53,7 +53,7 @@ def platt(z: ArrayLike, a: float, b: float) -> NDArray[np.float64]:
 
 
 def fit_platt(z: ArrayLike, y: ArrayLike) -> tuple[float, float]:
-    """Fit Platt's :math:`(a, b)` by maximum likelihood on validation scores.
+    r"""Fit Platt's :math:`(a, b)` by maximum likelihood on validation scores.
 
     Parameters
     ----------
@@ -68,7 +68,7 @@ def fit_platt(z: ArrayLike, y: ArrayLike) -> tuple[float, float]:
         Slope and offset. Platt's smoothed targets
         :math:`(N_+ + 1)/(N_+ + 2)` and :math:`1/(N_- + 2)` keep them finite
         when the validation runs are perfectly separated. The slope is kept
-        :math:`a \\ge 0`: calibration may flatten the model's ranking of the
+        :math:`a \ge 0`: calibration may flatten the model's ranking of the
         runs (a useless score gives a constant probability) but never
         reverses it, which would be learning the detector on the validation
         runs.
