@@ -9,7 +9,9 @@
 * **Inference.** Median wall time per window of a batch-1 forward pass on one
   thread (``torch.set_num_threads(1)``), over ``--repeat`` windows after a
   warm-up; the reference figure is WDCNN's published 0.7 ms per window (a
-  different machine, so a scale, not a ratio measured here). Also the
+  different machine, so a scale, not a ratio measured here). Also the mean
+  CPU time of this process per window (``time.process_time``: on a loaded
+  machine the wall time counts the other processes' turns too) and the
   per-window time at batch 64.
 * **Training** (with ``--data``): ``gearspall train --model cnn`` on the
   dataset (default split, early stopping on the validation runs) on two
@@ -47,14 +49,15 @@ def _inference(n_channels: int, length: int, n_classes: int, repeat: int) -> dic
     g = torch.Generator().manual_seed(1)
     one = torch.randn(1, n_channels, length, generator=g)
     batch = torch.randn(64, n_channels, length, generator=g)
-    times = []
+    times, cpu = [], []
     with torch.no_grad():
         for _ in range(20):
             net(one)
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             net(one)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
         batched = []
         for _ in range(max(3, repeat // 40)):
             t0 = time.perf_counter()
@@ -66,6 +69,7 @@ def _inference(n_channels: int, length: int, n_classes: int, repeat: int) -> dic
         "parameters": count_parameters(net),
         "mflop": 2 * count_macs(net) / 1e6,
         "ms_per_window": 1e3 * statistics.median(times),
+        "cpu_ms_per_window": 1e3 * sum(cpu) / len(cpu),
         "ms_per_window_batch64": 1e3 * statistics.median(batched),
     }
 
@@ -118,7 +122,16 @@ def main(argv: list[str] | None = None) -> int:
         ("parameters", f"{inf['parameters']:,}", f"{WDCNN['parameters']:,}"),
         ("MFLOP per window", f"{inf['mflop']:.2f}", f"{WDCNN['mflop']}"),
         ("ms per window, batch 1, 1 thread", f"{inf['ms_per_window']:.3f}", "0.7"),
-        ("ms per window, batch 64, 1 thread", f"{inf['ms_per_window_batch64']:.3f}", ""),
+        (
+            "CPU ms per window, batch 1 (this process)",
+            f"{inf['cpu_ms_per_window']:.3f}",
+            "",
+        ),
+        (
+            "ms per window, batch 64, 1 thread",
+            f"{inf['ms_per_window_batch64']:.3f}",
+            "",
+        ),
     ]
     result: dict = {"inference": inf, "wdcnn_reference": WDCNN}
     if a.data is not None:
