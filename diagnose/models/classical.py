@@ -137,6 +137,23 @@ def pipeline_scores(
     one-vs-rest decision values), or the size outputs (n, 4).
     """
     tail = Pipeline(pipe.steps[1:])
+    # a forest predicting on several threads adds its trees' outputs in the
+    # order the threads finish: the last bits of the scores would vary
+    jobs = {k: v for k, v in tail.get_params().items() if k.endswith("n_jobs")}
+    tail.set_params(**dict.fromkeys(jobs, 1))
+    try:
+        return _scores(tail, pipe, features, task, n_classes)
+    finally:
+        tail.set_params(**jobs)
+
+
+def _scores(
+    tail: Pipeline,
+    pipe: Pipeline,
+    features: NDArray[np.float64],
+    task: str,
+    n_classes: int,
+) -> Any:
     if task == "size":
         return np.asarray(tail.predict(features), dtype=np.float64).reshape(
             len(features), -1
