@@ -308,6 +308,7 @@ def analyze_file(
     duration_s: float | None = None,
     json_path: str | Path | None = None,
     plot_path: str | Path | None = None,
+    model: Any = None,
 ) -> dict[str, Any]:
     """Read a recording file, analyse it and write the requested outputs.
 
@@ -335,11 +336,15 @@ def analyze_file(
         Write the report there as JSON (NaN and inf written as null).
     plot_path : str or Path, optional
         Write the four-panel figure there (:func:`plot_analysis`).
+    model : diagnose.models.TrainedModel, optional
+        A loaded model (:func:`diagnose.models.load_model`): its spall
+        probability, severity and size with its interval are added under the
+        key ``model``, beside the physics verdict.
 
     Returns
     -------
     dict
-        :func:`analyze_recording`'s result.
+        :func:`analyze_recording`'s result (plus ``model`` with a model).
 
     Raises
     ------
@@ -352,6 +357,8 @@ def analyze_file(
     if not path.exists():
         raise OSError(f"no such file: {path}")
     rec = read_recording(path, fs=fs, tach=tach_channel)
+    if model is not None:  # refuse another gear pair, fs or channel set up front
+        model.check_recording(rec, teeth=teeth)
     healthy = load_baseline(baseline, fs=fs)
     # the reader strips units from names ("tach (V)" -> "tach"): use its name.
     # A tach it recognised by name is used when no speed is given at all.
@@ -374,6 +381,8 @@ def analyze_file(
         result["rpm_source"] += (
             " - tach column recognised by name (no --rpm or --tach-channel given)"
         )
+    if model is not None:
+        result["model"] = _jsonable(model.predict_recording(rec, teeth=teeth, rpm=rpm))
     _write_outputs(rec, result, json_path, plot_path)
     return result
 

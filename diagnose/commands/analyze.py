@@ -103,6 +103,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--json", type=Path, metavar="OUT.json", help="write the full report as JSON"
     )
     parser.add_argument(
+        "--model",
+        type=Path,
+        metavar="MODELDIR",
+        help="a model from gearspall train: adds its spall probability, severity "
+        "and size with its interval (JSON key 'model') beside the physics verdict",
+    )
+    parser.add_argument(
         "--plot",
         type=Path,
         metavar="REPORT.png",
@@ -174,6 +181,11 @@ def run(args: argparse.Namespace) -> int:
     # fail before a long analysis, not after it
     _check_output_dir(args.json, "--json")
     _check_output_dir(args.plot, "--plot")
+    model = None
+    if args.model is not None:  # a bad model directory fails before the analysis
+        from diagnose.models.predictor import load_model
+
+        model = load_model(args.model)
     with user_warnings():
         result = analyze_file(
             args.recording,
@@ -190,6 +202,7 @@ def run(args: argparse.Namespace) -> int:
             duration_s=args.duration,
             json_path=args.json,
             plot_path=args.plot,
+            model=model,
         )
     print(format_summary(result))
     return 0
