@@ -32,6 +32,7 @@ _EXPORTS = {
     "mesh_stiffness": "synth.stiffness",
     "open_dataset": "synth.dataset",
     "simulate": "synth.dynamics",
+    "verify_dataset": "synth.dataset",
 }
 
 __all__ = [
@@ -50,10 +51,11 @@ __all__ = [
     "mesh_stiffness",
     "open_dataset",
     "simulate",
+    "verify_dataset",
 ]
 
 if TYPE_CHECKING:
-    from synth.dataset import Plan, generate_dataset, open_dataset
+    from synth.dataset import Plan, generate_dataset, open_dataset, verify_dataset
     from synth.dynamics import IntegrationError, Response, simulate
     from synth.excitation import (
         Backlash,

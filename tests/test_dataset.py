@@ -23,7 +23,14 @@ from pandas.testing import assert_frame_equal
 from toy import ToySimulator, small_plan
 
 from diagnose.splits import split as split_runs
-from synth.dataset import Plan, Uniform, generate_dataset, open_dataset, resimulate
+from synth.dataset import (
+    DatasetError,
+    Plan,
+    Uniform,
+    generate_dataset,
+    open_dataset,
+    resimulate,
+)
 
 TOY = ToySimulator()
 HELPERS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "helpers")
@@ -99,10 +106,12 @@ def test_reading_a_run_reads_only_its_block(reference, tmp_path):
     chunk_dir = copy / "signals.zarr" / "signals" / "c"
     for block in ("1", "2", "3"):  # corrupt every chunk but block 0's
         (chunk_dir / block / "0" / "0").write_bytes(b"not a zstd frame")
-    ds = open_dataset(copy)
+    with pytest.raises(DatasetError, match="c/1/0/0"):  # the cheap check on open
+        open_dataset(copy)
+    ds = open_dataset(copy, check=False)
     assert len(ds.labels) == 10
     assert_array_equal(ds.load([0, 2]), signals[[0, 2]])
-    with pytest.raises(Exception):  # noqa: B017 - the codec's own error
+    with pytest.raises(DatasetError, match=r"c/1/0/0 cannot be decoded.*runs 3-5"):
         ds.signal(3)
 
 

@@ -105,7 +105,8 @@ def test_damage_is_detected_by_verify_and_repaired_by_resume(
     assert "Traceback" not in out + err
     assert named in out, out
 
-    report = generate_dataset(d, resume=True, workers=1, simulator=TOY)
+    with pytest.warns(UserWarning, match="repairing 1 damaged file"):
+        report = generate_dataset(d, resume=True, workers=1, simulator=TOY)
     assert report.status == "complete" and report.n_ok == 10
     assert _snapshot(d) == want
 
@@ -134,12 +135,17 @@ def test_manifest_records_a_checksum_per_block_and_for_the_labels(datasets):
     import hashlib
 
     labels = (ref / "labels.parquet").read_bytes()
-    assert sums["labels"]["blake2b"] == hashlib.blake2b(labels).hexdigest()
+    assert (
+        sums["labels"]["blake2b"] == hashlib.blake2b(labels, digest_size=32).hexdigest()
+    )
     assert sums["labels"]["bytes"] == len(labels)
     # the block checksum is that of the decoded float32 signals of its runs
     ds = open_dataset(ref)
     x = np.ascontiguousarray(ds.load([3, 4, 5]), dtype=np.float32)
-    assert sums["blocks"]["1"]["signals"] == hashlib.blake2b(x.tobytes()).hexdigest()
+    assert (
+        sums["blocks"]["1"]["signals"]
+        == hashlib.blake2b(x.tobytes(), digest_size=32).hexdigest()
+    )
 
 
 @pytest.mark.parametrize(

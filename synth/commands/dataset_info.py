@@ -8,11 +8,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from synth.dataset import PARAMETERS, Dataset, open_dataset
+from synth.dataset import PARAMETERS, Dataset, open_dataset, verify_dataset
 
 __all__ = ["HELP", "add_arguments", "coverage_plot", "run", "summary"]
 
-HELP = "summarise a dataset: counts, parameter ranges, class balance, coverage plot"
+HELP = (
+    "summarise a dataset: counts, parameter ranges, class balance, coverage plot; "
+    "--verify checks it against its checksums"
+)
 
 _PLOT_FIELDS = (
     "speed_rpm",
@@ -34,6 +37,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="coverage.png",
         help="save a scatter matrix of the drawn speed [rpm], load [N m], spall size "
         "[mm] and SNR [dB], coloured by severity class",
+    )
+    parser.add_argument(
+        "--verify",
+        action="store_true",
+        help="read every block and compare its signals and the labels with the "
+        "checksums recorded when written; exit 1 naming the damaged files and run "
+        "indices (repair: gearspall dataset --out DIR --resume), 0 when whole",
     )
 
 
@@ -174,7 +184,11 @@ def coverage_plot(labels: pd.DataFrame, path: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the summary; save the coverage plot if asked."""
+    """Print the summary (or, with --verify, the verification); save the plot."""
+    if args.verify:
+        check = verify_dataset(args.dir)
+        print(check.report())
+        return 0 if check.ok else 1
     ds = open_dataset(args.dir)
     print(summary(ds))
     if args.plot:

@@ -24,6 +24,8 @@ module               owns
 ``blocks``           the unit of work and the local / Dask executors
 ``generate``         :func:`generate_dataset`, the manifest, the code fingerprint
 ``store``            the on-disk layout and the lazy reader :func:`open_dataset`
+``integrity``        checksums of blocks and labels; :class:`DatasetError`
+``verify``           :func:`verify_dataset`, the full check against the checksums
 ===================  ===================================================================
 
 The run-level train / validation / test splits of the evaluation protocol are
@@ -43,6 +45,7 @@ from synth.dataset.distributions import (
 )
 from synth.dataset.draw import RunSpec, draw_runs
 from synth.dataset.generate import GenerationReport, code_fingerprint, generate_dataset
+from synth.dataset.integrity import DatasetError
 from synth.dataset.labels import label_frame
 from synth.dataset.machines import Machines
 from synth.dataset.parameters import PARAMETERS, SPEED_PROFILES, Parameter
@@ -59,6 +62,7 @@ from synth.dataset.simulator import (
 )
 from synth.dataset.sizes import Progressions, SpallSize
 from synth.dataset.store import Dataset, Location, open_dataset
+from synth.dataset.verify import Verification, verify_dataset
 
 __all__ = [
     "BUNDLED_PLANS",
@@ -67,6 +71,7 @@ __all__ = [
     "SPEED_PROFILES",
     "Choice",
     "Dataset",
+    "DatasetError",
     "Distribution",
     "Fixed",
     "GenerationReport",
@@ -84,6 +89,7 @@ __all__ = [
     "Simulator",
     "SpallSize",
     "Uniform",
+    "Verification",
     "code_fingerprint",
     "draw_runs",
     "expected_class_counts",
@@ -95,4 +101,5 @@ __all__ = [
     "severity_class",
     "simulate_physics",
     "twin_spec",
+    "verify_dataset",
 ]

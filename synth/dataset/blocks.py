@@ -80,8 +80,7 @@ def run_block(task: Block) -> dict[str, Any]:
         "reason": reason,
         "seconds": time.perf_counter() - t0,
     }
-    store.write_block(loc, task.index, task.specs[0].run_id, data, record)
-    return record
+    return store.write_block(loc, task.index, task.specs[0].run_id, data, record)
 
 
 @contextlib.contextmanager

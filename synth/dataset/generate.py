@@ -35,9 +35,11 @@ from synth import __version__
 from synth.dataset import store
 from synth.dataset.blocks import Block, run_dask, run_local
 from synth.dataset.draw import RunSpec, draw_runs
+from synth.dataset.integrity import ALGORITHM
 from synth.dataset.labels import label_frame
 from synth.dataset.plan import Plan
 from synth.dataset.simulator import PhysicsSimulator, Simulator
+from synth.dataset.verify import verify_dataset
 from synth.sensor import FILTERS, Channel
 
 __all__ = ["GenerationReport", "code_fingerprint", "generate_dataset"]
@@ -90,7 +92,14 @@ def _simulator_id(sim: Any) -> str:
     return f"{'.'.join(parts)}.{cls.__qualname__}"
 
 
-_NOT_SIGNAL_SOURCES = ("cli.py", "nonlinear.py", "commands", "dataset/store.py")
+_NOT_SIGNAL_SOURCES = (
+    "cli.py",
+    "nonlinear.py",
+    "commands",
+    "dataset/store.py",
+    "dataset/integrity.py",
+    "dataset/verify.py",
+)
 """Sources under synth/ that do not affect a run's signals or labels (with every
 ``__init__.py``, which only re-exports)."""
 
@@ -236,6 +245,7 @@ def _finalize(
     """Bring labels and manifest up to date with the finished blocks."""
     records = store.done_blocks(loc)
     labels = store.merge_outcomes(labels, list(records.values()))
+    labels_sum = store.write_labels(loc, labels)
     counts = labels["status"].value_counts()
     failed = labels[labels["status"] == "failed"]
     complete = len(records) == manifest["n_blocks"]
@@ -263,8 +273,16 @@ def _finalize(
             {"run_id": int(i), "reason": str(r)}
             for i, r in zip(failed["run_id"], failed["failure_reason"], strict=True)
         ],
+        "checksums": {
+            "algorithm": ALGORITHM,
+            "blocks": {
+                str(b): {"signals": r["signals"], "chunk_bytes": r["chunk_bytes"]}
+                for b, r in sorted(records.items())
+                if "signals" in r
+            },
+            "labels": labels_sum,
+        },
     }
-    store.write_labels(loc, labels)
     loc.write_json(manifest, store.MANIFEST)
     return manifest, labels
 
@@ -347,21 +365,23 @@ def generate_dataset(
     manifest = fresh if existing is None else existing
     if overwrite and existing is None and loc.is_dataset():
         store.remove_dataset(loc)  # only the dataset's own entries
-    if not store.laid_out(loc):
-        store.create(
-            loc,
-            shape=(len(specs), len(channels), plan.n_samples),
-            block_size=plan.block_size,
-            attributes={
-                "channels": [c.name for c in channels],
-                "units": [c.unit for c in channels],
-                "fs_hz": plan.fs,
-            },
-            labels=labels,
-            manifest=manifest,
-        )
+    layout: dict[str, Any] = {
+        "shape": (len(specs), len(channels), plan.n_samples),
+        "block_size": plan.block_size,
+        "attributes": {
+            "channels": [c.name for c in channels],
+            "units": [c.unit for c in channels],
+            "fs_hz": plan.fs,
+        },
+        "manifest": manifest,
+    }
+    damaged = False
+    if existing is None:
+        store.create(loc, labels=labels, **layout)
+    else:
+        damaged = _repair(loc, layout)
     tasks = _pending_blocks(loc, specs, plan.block_size, manifest, sim, channels)
-    if not tasks and manifest.get("status") == "complete":
+    if not tasks and not damaged and manifest.get("status") == "complete":
         # nothing to do: leave the files as they are
         return _report(loc, manifest, 0, t_start)
     try:
@@ -388,7 +408,7 @@ def _existing_manifest(
             raise ValueError(f"nothing to resume at {loc.url}: it holds no dataset")
         if not loc.is_dataset():
             raise ValueError(f"cannot resume {loc.url}: it is not a gearspall dataset")
-        return loc.read_json(store.MANIFEST)
+        return store.read_manifest(loc, fallback=True)
     if not loc.is_empty():
         if not loc.is_dataset():
             raise ValueError(
@@ -401,6 +421,36 @@ def _existing_manifest(
                 "complete it or --overwrite to replace it"
             )
     return None
+
+
+def _repair(loc: store.Location, layout: dict[str, Any]) -> bool:
+    """Make a dataset to resume whole again; return whether anything was damaged.
+
+    Verifies it fully (:func:`~synth.dataset.verify.verify_dataset`); a block
+    whose chunk or record is missing or fails its checksum loses both, so it
+    is simulated again; a missing signal array is created afresh (every block
+    is then redone). Labels and manifest are rewritten by :func:`_finalize`.
+    """
+    check = verify_dataset(loc.url)
+    if check.ok:
+        return False
+    warnings.warn(
+        f"{loc.url}: repairing {len(check.problems)} damaged "
+        f"file{'s' if len(check.problems) > 1 else ''} "
+        f"({', '.join(p.path for p in check.problems[:3])}"
+        f"{', ...' if len(check.problems) > 3 else ''})",
+        UserWarning,
+        stacklevel=3,
+    )
+    if check.signals_missing:
+        loc.remove(store.SIGNALS)
+        loc.remove(store.BLOCKS)
+        store.create_signals(loc, **layout)
+        return True
+    for b in check.damaged_blocks:
+        loc.remove(store.BLOCKS, f"{b:06d}.json")
+        loc.remove(store.chunk_path(b))
+    return True
 
 
 def _resolve_plan(

@@ -11,7 +11,15 @@ A dataset is a directory (a local path or any fsspec URL)::
                          status (ok / failed / pending) and failure reason
     DIR/manifest.json    format version, gearspall version, the plan, master
                          seed, channels, status (complete / partial), counts
-    DIR/blocks/NNNNNN.json  one small record per finished block
+    DIR/blocks/NNNNNN.json  one small record per finished block, with the
+                         checksum of its signals and the size of its chunk
+
+The manifest gathers every block's checksum and the labels' checksum
+(``checksums``, :mod:`synth.dataset.integrity`); the group attributes of
+``signals.zarr`` keep a copy of the manifest as it was created, from which a
+dataset whose manifest is lost or corrupt is still verified and resumed.
+:func:`open_dataset` checks that the files are there with their recorded
+sizes and the labels' checksum; ``verify_dataset`` checks every block.
 
 Writing is atomic per block: the worker writes the block's chunk (an atomic
 file replace on local disks, one object on object stores) and then the block
@@ -28,6 +36,7 @@ evaluation protocol are ``diagnose.splits.split(dataset, by=...)``.
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import os
 import shutil
@@ -42,9 +51,19 @@ import zarr
 from fsspec.implementations.local import LocalFileSystem
 from numpy.typing import NDArray
 
+from synth.dataset.integrity import (
+    DatasetError,
+    Problem,
+    digest,
+    first_line,
+    run_ranges,
+    signals_digest,
+)
+
 __all__ = [
     "FORMAT_VERSION",
     "Dataset",
+    "DatasetError",
     "Location",
     "open_dataset",
 ]
@@ -58,6 +77,7 @@ MANIFEST = "manifest.json"
 BLOCKS = "blocks"
 ARRAY = "signals"
 MARKER = "gearspall-dataset"  # the manifest's "kind"
+COPY = "gearspall_manifest"  # group attribute of signals.zarr: the creation manifest
 
 
 class Location:
@@ -100,19 +120,29 @@ class Location:
         return not self.fs.ls(self.root, detail=False)
 
     def is_dataset(self) -> bool:
-        """Whether the root holds a gearspall manifest."""
+        """Whether the root holds a gearspall manifest (or its creation copy)."""
         try:
             return self.read_json(MANIFEST).get("kind") == MARKER
         except (OSError, ValueError):
-            return False
+            return creation_manifest(self) is not None
 
     def read_bytes(self, *parts: str) -> bytes:
         """Read a file under the root."""
         return bytes(self.fs.cat_file(self.path(*parts)))
 
     def read_json(self, *parts: str) -> dict[str, Any]:
-        """Read a JSON file under the root."""
-        return dict(json.loads(self.read_bytes(*parts)))
+        """Read a JSON object under the root (:class:`DatasetError` if it is bad)."""
+        raw = self.read_bytes(*parts)
+        try:
+            obj = json.loads(raw)
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise DatasetError(
+                f"{self.path(*parts)} is not valid JSON ({exc}); "
+                f"`gearspall dataset --out {self.url} --resume` rewrites it"
+            ) from None
+        if not isinstance(obj, dict):
+            raise DatasetError(f"{self.path(*parts)} is not a JSON object")
+        return obj
 
     def write_bytes(self, data: bytes, *parts: str) -> None:
         """Write a file atomically (temp file + rename locally, one PUT remotely)."""
@@ -200,7 +230,35 @@ def create(
     if loc.local:
         os.makedirs(loc.root, exist_ok=True)
     loc.write_json(manifest, MANIFEST)  # first: the directory is ours from here on
-    group = zarr.open_group(loc.zarr_store(), mode="w", zarr_format=3)
+    create_signals(
+        loc,
+        shape=shape,
+        block_size=block_size,
+        attributes=attributes,
+        manifest=manifest,
+    )
+    write_labels(loc, labels)
+
+
+def create_signals(
+    loc: Location,
+    *,
+    shape: tuple[int, int, int],
+    block_size: int,
+    attributes: dict[str, Any],
+    manifest: dict[str, Any],
+) -> None:
+    """Create the empty ``signals.zarr`` (all NaN), with the manifest's copy.
+
+    Parameters are those of :func:`create`; ``manifest`` is kept in the
+    group's attributes (:data:`COPY`) as it was when the dataset was created.
+    """
+    group = zarr.open_group(
+        loc.zarr_store(),
+        mode="w",
+        zarr_format=3,
+        attributes={COPY: creation_copy(manifest)},
+    )
     group.create_array(
         ARRAY,
         shape=shape,
@@ -210,7 +268,54 @@ def create(
         dimension_names=("run", "channel", "sample"),
         attributes=attributes,
     )
-    write_labels(loc, labels)
+
+
+_VOLATILE = ("status", "updated", "counts", "failures", "checksums")
+"""Manifest entries that change after creation (not in the creation copy)."""
+
+
+def creation_copy(manifest: dict[str, Any]) -> dict[str, Any]:
+    """Return the part of a manifest fixed at creation (kept in ``signals.zarr``)."""
+    return {k: v for k, v in manifest.items() if k not in _VOLATILE}
+
+
+def from_copy(copy: dict[str, Any]) -> dict[str, Any]:
+    """Return a manifest rebuilt from its creation copy: partial, no counts yet."""
+    return {
+        **copy,
+        "status": "partial",
+        "updated": copy.get("created"),
+        "counts": {},
+        "failures": [],
+    }
+
+
+def creation_manifest(loc: Location) -> dict[str, Any] | None:
+    """Return the creation manifest kept in ``signals.zarr`` (None if absent)."""
+    try:
+        meta = loc.read_json(SIGNALS, "zarr.json")
+    except (OSError, ValueError):
+        return None
+    copy = meta.get("attributes", {}).get(COPY)
+    return copy if isinstance(copy, dict) and copy.get("kind") == MARKER else None
+
+
+def read_manifest(loc: Location, *, fallback: bool = False) -> dict[str, Any]:
+    """Read ``manifest.json``; a one-line :class:`DatasetError` if it is bad.
+
+    With ``fallback``, an unreadable manifest is replaced by its creation
+    copy (:func:`creation_manifest`) when there is one.
+    """
+    try:
+        manifest = loc.read_json(MANIFEST)
+        if manifest.get("kind") != MARKER:
+            raise DatasetError(f"{loc.path(MANIFEST)} is not a gearspall manifest")
+    except (OSError, DatasetError):
+        copy = creation_manifest(loc) if fallback else None
+        if copy is None:
+            raise
+        return from_copy(copy)
+    return manifest
 
 
 OWN_ENTRIES = (SIGNALS, LABELS, BLOCKS)
@@ -239,9 +344,16 @@ def laid_out(loc: Location) -> bool:
     return loc.exists(SIGNALS, ARRAY, "zarr.json") and loc.exists(LABELS)
 
 
-def write_labels(loc: Location, labels: pd.DataFrame) -> None:
-    """Write ``labels.parquet`` atomically."""
-    loc.write_bytes(labels.to_parquet(index=False), LABELS)
+def write_labels(loc: Location, labels: pd.DataFrame) -> dict[str, Any]:
+    """Write ``labels.parquet`` atomically; return its checksum and size."""
+    data = labels.to_parquet(index=False)
+    loc.write_bytes(data, LABELS)
+    return {"blake2b": digest(data), "bytes": len(data)}
+
+
+def chunk_path(block: int) -> str:
+    """Return a block's chunk file, relative to the dataset directory."""
+    return f"{SIGNALS}/{ARRAY}/c/{block}/0/0"
 
 
 def write_block(
@@ -250,7 +362,7 @@ def write_block(
     start: int,
     data: NDArray[np.float32],
     record: dict[str, Any],
-) -> None:
+) -> dict[str, Any]:
     """Write one block: its chunk, then its record (which marks it done).
 
     Parameters
@@ -263,18 +375,69 @@ def write_block(
     data : ndarray of float32, shape (n_block_runs, n_channels, n_samples)
     record : dict
         JSON-able outcome of the block (``run_id``, ``status``, ``reason``).
+
+    Returns
+    -------
+    dict
+        The record as written: with ``signals``, the checksum of ``data``
+        (:func:`~synth.dataset.integrity.signals_digest`), and
+        ``chunk_bytes``, the stored chunk's size (0: no chunk is stored,
+        which Zarr does for a block that is all NaN).
     """
     array = zarr.open_array(loc.zarr_store(), path=ARRAY, mode="r+")
     array[start : start + data.shape[0]] = data
+    chunk = loc.path(chunk_path(block))
+    size = int(loc.fs.size(chunk)) if loc.fs.exists(chunk) else 0
+    record = {**record, "signals": signals_digest(data), "chunk_bytes": size}
     loc.write_json(record, BLOCKS, f"{block:06d}.json")
+    return record
 
 
-def done_blocks(loc: Location) -> dict[int, dict[str, Any]]:
-    """Read the records of the finished blocks, by block index."""
+def chunk_sizes(loc: Location) -> dict[int, int]:
+    """Sizes of the stored chunk files, by block index (one listing)."""
+    base = loc.path(SIGNALS, ARRAY, "c")
+    try:
+        found = loc.fs.find(base, detail=True)
+    except (FileNotFoundError, NotADirectoryError):
+        return {}
+    out: dict[int, int] = {}
+    prefix = base.rstrip("/") + "/"
+    for path, info in found.items():
+        rel = str(path).replace(os.sep, "/")
+        rel = rel[rel.find(prefix) + len(prefix) :] if prefix in rel else rel
+        parts = rel.split("/")
+        if len(parts) == 3 and parts[0].isdigit() and parts[1:] == ["0", "0"]:
+            out[int(parts[0])] = int(info.get("size") or 0)
+    return out
+
+
+def block_runs(manifest: dict[str, Any], block: int) -> tuple[int, ...]:
+    """Return the run indices of a block."""
+    b = int(manifest["block_size"])
+    return tuple(range(block * b, min((block + 1) * b, int(manifest["n_runs"]))))
+
+
+def done_blocks(
+    loc: Location, *, unreadable: list[int] | None = None
+) -> dict[int, dict[str, Any]]:
+    """Read the records of the finished blocks, by block index.
+
+    A record that cannot be read raises :class:`DatasetError`, or, given an
+    ``unreadable`` list, is left out and its block index appended there.
+    """
     out: dict[int, dict[str, Any]] = {}
     for name in loc.listdir(BLOCKS):
         if name.endswith(".json") and name[:-5].isdigit():
-            out[int(name[:-5])] = loc.read_json(BLOCKS, name)
+            try:
+                rec = loc.read_json(BLOCKS, name)
+                if not isinstance(rec.get("run_id"), list):
+                    raise DatasetError(f"{loc.path(BLOCKS, name)}: not a block record")
+            except (OSError, DatasetError):
+                if unreadable is None:
+                    raise
+                unreadable.append(int(name[:-5]))
+                continue
+            out[int(name[:-5])] = rec
     return out
 
 
@@ -313,30 +476,51 @@ class Dataset:
         Sampling rate [Hz].
     """
 
-    def __init__(self, url: str | os.PathLike[str]) -> None:
+    def __init__(self, url: str | os.PathLike[str], *, check: bool = True) -> None:
         loc = Location(url)
         if not loc.exists(MANIFEST):
             raise OSError(f"{loc.url} is not a gearspall dataset (no {MANIFEST})")
         self._loc = loc
         self.url = loc.url
-        self.manifest = loc.read_json(MANIFEST)
-        if self.manifest.get("kind") != MARKER:
-            raise ValueError(f"{loc.url}/{MANIFEST} is not a gearspall manifest")
+        self.manifest = read_manifest(loc)
         version = self.manifest.get("format_version")
         if version != FORMAT_VERSION:
             raise ValueError(
                 f"{loc.url}: dataset format {version!r} is not supported "
                 f"(this reads format {FORMAT_VERSION})"
             )
-        with loc.fs.open(loc.path(LABELS), "rb") as f:
-            labels = pd.read_parquet(f)
-        labels.index = pd.Index(labels["run_id"].to_numpy(), name=None)
-        if self.manifest.get("status") != "complete":
-            labels = merge_outcomes(labels, list(done_blocks(loc).values()))
-        self.labels = labels
-        self.signals = zarr.open_array(
-            loc.zarr_store(read_only=True), path=ARRAY, mode="r"
+        if not loc.exists(LABELS):
+            raise DatasetError(
+                f"{loc.path(LABELS)} is missing (the labels of every run); "
+                f"`gearspall dataset --out {loc.url} --resume` rewrites it"
+            )
+        raw = loc.read_bytes(LABELS)
+        records = (
+            None if self.manifest.get("status") == "complete" else done_blocks(loc)
         )
+        if check:
+            _cheap_check(loc, self.manifest, raw, records)
+        try:
+            labels = pd.read_parquet(io.BytesIO(raw))
+        except (OSError, ValueError) as exc:
+            raise DatasetError(
+                f"{loc.path(LABELS)} cannot be read ({first_line(exc)}); "
+                f"`gearspall dataset --out {loc.url} --resume` rewrites it"
+            ) from None
+        labels.index = pd.Index(labels["run_id"].to_numpy(), name=None)
+        if records is not None:
+            labels = merge_outcomes(labels, list(records.values()))
+        self.labels = labels
+        try:
+            self.signals = zarr.open_array(
+                loc.zarr_store(read_only=True), path=ARRAY, mode="r"
+            )
+        except (OSError, ValueError, KeyError) as exc:
+            raise DatasetError(
+                f"{loc.path(SIGNALS, ARRAY)} cannot be opened ({first_line(exc)}): "
+                f"the signals of runs {run_ranges(range(self.manifest['n_runs']))}; "
+                f"`gearspall dataset --out {loc.url} --resume` re-creates them"
+            ) from None
         ch = self.manifest["channels"]
         self.channels = tuple(c["name"] for c in ch)
         self.units = tuple(c["unit"] for c in ch)
@@ -377,7 +561,8 @@ class Dataset:
         """One run's signals, shape (n_channels, n_samples) [channel units]."""
         if not 0 <= int(run_id) < len(self):
             raise IndexError(f"run_id {run_id} out of range [0, {len(self)})")
-        return np.asarray(self.signals[int(run_id)])[self._channel_index(channels)]
+        ch = self._channel_index(channels)
+        return self._read(lambda: np.asarray(self.signals[int(run_id)]), [run_id])[ch]
 
     def load(
         self,
@@ -393,9 +578,33 @@ class Dataset:
             raise IndexError(f"run ids must lie in [0, {len(self)})")
         ch = self._channel_index(channels)
         ch_sel = slice(None) if isinstance(ch, slice) else np.asarray(ch)
-        return np.asarray(
-            self.signals.get_orthogonal_selection((ids, ch_sel, slice(None)))
+        return self._read(
+            lambda: np.asarray(
+                self.signals.get_orthogonal_selection((ids, ch_sel, slice(None)))
+            ),
+            ids,
         )
+
+    def _read(
+        self, read: Any, run_ids: Sequence[int] | NDArray[np.integer]
+    ) -> NDArray[np.float32]:
+        """Run ``read``; a chunk that cannot be decoded is a one-line error."""
+        try:
+            return np.asarray(read())
+        except Exception as exc:  # the codecs raise anything (zstd: RuntimeError)
+            size = int(self.manifest["block_size"])
+            for b in sorted({int(r) // size for r in run_ids}):
+                runs = block_runs(self.manifest, b)
+                try:
+                    self.signals[runs[0] : runs[-1] + 1]
+                except Exception:
+                    raise DatasetError(
+                        f"{self._loc.path(chunk_path(b))} cannot be decoded "
+                        f"({first_line(exc)}): the signals of runs "
+                        f"{run_ranges(runs)} are damaged; `gearspall dataset --out "
+                        f"{self.url} --resume` re-creates them"
+                    ) from exc
+            raise
 
     def batches(
         self,
@@ -421,13 +630,17 @@ class Dataset:
         return self.labels[self.labels["status"] == "ok"]
 
 
-def open_dataset(url: str | os.PathLike[str]) -> Dataset:
+def open_dataset(url: str | os.PathLike[str], *, check: bool = True) -> Dataset:
     """Open a gearspall dataset lazily (signals are read only when indexed).
 
     Parameters
     ----------
     url : str or path-like
         The dataset directory (local path or fsspec URL).
+    check : bool, default True
+        Check cheaply that the dataset is whole: every finished block's
+        chunk is there with its recorded size, and the labels match their
+        checksum. ``verify_dataset`` checks every block's checksum.
 
     Returns
     -------
@@ -440,5 +653,74 @@ def open_dataset(url: str | os.PathLike[str]) -> Dataset:
     ------
     OSError
         If ``url`` holds no dataset.
+    DatasetError
+        A :class:`ValueError`: the dataset is damaged; one line naming the
+        file and the run indices concerned.
     """
-    return Dataset(url)
+    return Dataset(url, check=check)
+
+
+def _cheap_check(
+    loc: Location,
+    manifest: dict[str, Any],
+    labels: bytes,
+    records: dict[int, dict[str, Any]] | None,
+) -> None:
+    """Raise :class:`DatasetError` for the first missing or resized file."""
+    sums = manifest.get("checksums")
+    problems = size_problems(loc, manifest, records)
+    if isinstance(sums, dict) and isinstance(sums.get("labels"), dict):
+        want = sums["labels"].get("blake2b")
+        if want is not None and digest(labels) != want:
+            what = "does not match its checksum (from another dataset?)"
+            problems.insert(0, Problem(LABELS, what))
+    if problems:
+        p = problems[0]
+        more = f"; {len(problems) - 1} more damaged files" if len(problems) > 1 else ""
+        raise DatasetError(
+            f"{loc.url}: {p.line()}{more}; `gearspall dataset --out {loc.url} "
+            "--resume` re-creates them (gearspall dataset-info --verify lists all)"
+        )
+
+
+def size_problems(
+    loc: Location,
+    manifest: dict[str, Any],
+    records: dict[int, dict[str, Any]] | None,
+) -> list[Problem]:
+    """Missing or resized chunks, by the manifest's checksums or block records.
+
+    ``records`` are the block records of a partial dataset (None: the
+    dataset is complete and its manifest lists every block). Blocks recorded
+    without sizes (datasets written before checksums) are checked for
+    presence when they hold a run that is ``ok``.
+    """
+    if not loc.exists(SIGNALS, ARRAY, "zarr.json"):
+        runs = tuple(range(int(manifest["n_runs"])))
+        return [Problem(f"{SIGNALS}/{ARRAY}/zarr.json", "is missing", runs)]
+    if records is None:
+        blocks = manifest.get("checksums", {}).get("blocks")
+        if not isinstance(blocks, dict):
+            return []  # written before checksums: nothing recorded to compare with
+        expected = {int(b): v.get("chunk_bytes") for b, v in blocks.items()}
+    else:
+        expected = {
+            b: rec.get("chunk_bytes", None if "ok" in rec["status"] else 0)
+            for b, rec in records.items()
+        }
+    sizes = chunk_sizes(loc)
+    out = []
+    for b, want in sorted(expected.items()):
+        got = sizes.get(b, 0)
+        if want is None:  # no size recorded: the chunk must exist
+            want = got if got else -1
+        if got != want:
+            what = (
+                "is missing"
+                if got == 0
+                else f"has {got} bytes, {want} were written"
+                if want
+                else "should not exist (a block of failed runs stores no chunk)"
+            )
+            out.append(Problem(chunk_path(b), what, block_runs(manifest, b), b))
+    return out
