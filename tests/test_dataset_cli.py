@@ -154,3 +154,32 @@ def _tiny_plan(tmp_path):
         "duration_s = 0.02\nfs_hz = 5000\nblock_size = 1\nhealthy_fraction = 1.0\n"
     )
     return path
+
+
+@pytest.mark.slow
+def test_verify_then_resume_repairs_a_deleted_chunk_through_the_cli(tmp_path, capsys):
+    # the real physics end to end: 2 runs in blocks of 1
+    out = tmp_path / "ds"
+    args = ("dataset", "--out", str(out), "--workers", "1")
+    status, _, err = _run(
+        capsys, *args, "--plan", str(_tiny_plan(tmp_path)), "--n", "2", "--seed", "4"
+    )
+    assert status == 0, err
+    chunk = out / "signals.zarr/signals/c/1/0/0"
+    want = chunk.read_bytes()
+    labels = (out / "labels.parquet").read_bytes()
+    status, stdout, _ = _run(capsys, "dataset-info", str(out), "--verify")
+    assert status == 0 and "2 blocks and the labels verified" in stdout
+    chunk.unlink()
+    status, _, err = _run(capsys, "dataset-info", str(out))
+    assert status == 2 and "c/1/0/0: is missing (run 1)" in err
+    status, stdout, _ = _run(capsys, "dataset-info", str(out), "--verify")
+    assert status == 1 and "run 1" in stdout and "--resume" in stdout
+    with pytest.warns(UserWarning, match="repairing 1 damaged file .*c/1/0/0"):
+        status, stdout, err = _run(capsys, *args, "--resume")
+    assert status == 0, err
+    assert "1 blocks written" in stdout
+    assert chunk.read_bytes() == want
+    assert (out / "labels.parquet").read_bytes() == labels
+    status, _, _ = _run(capsys, "dataset-info", str(out), "--verify")
+    assert status == 0
