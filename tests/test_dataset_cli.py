@@ -50,7 +50,7 @@ def test_help_lists_every_flag_with_units(capsys):
 )
 def test_bad_plan_is_one_line_exit_2_before_any_work(tmp_path, capsys, text, match):
     plan = tmp_path / "bad.toml"
-    plan.write_text(text)
+    plan.write_text("format = 2\n" + text)
     out = tmp_path / "ds"
     status, _, err = _run(capsys, "dataset", "--out", str(out), "--plan", str(plan))
     assert status == 2
@@ -151,7 +151,8 @@ def test_overwrite_with_a_bad_seed_keeps_the_dataset(tmp_path, capsys):
 def _tiny_plan(tmp_path):
     path = tmp_path / "tiny.toml"
     path.write_text(
-        "duration_s = 0.02\nfs_hz = 5000\nblock_size = 1\nhealthy_fraction = 1.0\n"
+        "format = 2\nduration_s = 0.02\nfs_hz = 5000\nblock_size = 1\n"
+        "healthy_fraction = 1.0\n"
     )
     return path
 

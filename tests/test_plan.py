@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -28,6 +29,10 @@ MM = 1e-3
 
 
 def _toml(tmp_path, text):
+    # a plan file states its format (issue 12); these tests are about the
+    # other keys, so a text without one gets the newest, as before
+    if not re.search(r"^format\s*=", text, re.MULTILINE):
+        text = "format = 2\n" + text
     path = tmp_path / "plan.toml"
     path.write_text(text)
     return path

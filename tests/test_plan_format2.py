@@ -8,6 +8,7 @@ the real simulator on a tiny format-2 dataset.
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -65,6 +66,10 @@ def labels(plan):
 
 
 def _toml(tmp_path, text):
+    # a plan file states its format (issue 12); these tests are about the
+    # other keys, so a text without one gets the newest, as before
+    if not re.search(r"^format\s*=", text, re.MULTILINE):
+        text = "format = 2\n" + text
     path = tmp_path / "plan.toml"
     path.write_text(text)
     return path

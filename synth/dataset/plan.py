@@ -67,9 +67,10 @@ DESIGNS = ("random", "lhs", "sobol")
 """Designs: independent draws, Latin hypercube, scrambled Sobol' (scipy.stats.qmc)."""
 
 FORMAT_VERSION = 2
-"""Version of the plan file format (the ``format`` key, optional: a file
-without it is read as the newest). Format 2 adds monitored machines, sizes
-between spall levels and level weights, ``spall.x_position``,
+"""Version of the plan file format (the ``format`` key, which a plan file must
+state: a file without it, empty or only comments, is refused, since a plan
+that says nothing would silently run the defaults). Format 2 adds monitored
+machines, sizes between spall levels and level weights, ``spall.x_position``,
 ``mesh.spall_contact``, mixtures of ranges, progression growth laws and the
 severity-balance check; every format-1 file reads unchanged, and a file
 that declares ``format = 1`` may not use them."""
@@ -435,7 +436,22 @@ class Plan:
                 data = tomllib.load(f)
             except tomllib.TOMLDecodeError as exc:
                 raise plan_error(f"{path}: {exc}") from None
-        return cls.from_dict(data)
+        if not data:
+            raise plan_error(
+                f"{path} is empty (no keys, or only comments): a plan file states "
+                f"at least format = {FORMAT_VERSION} and what it changes from the "
+                "defaults (docs/plan_format.md)"
+            )
+        if "format" not in data:
+            raise plan_error(
+                f"{path} has no format key: begin it with format = {FORMAT_VERSION} "
+                "(docs/plan_format.md)"
+            )
+        try:
+            return cls.from_dict(data)
+        except ValueError as exc:
+            msg = str(exc).removeprefix("plan: ")
+            raise plan_error(f"{path}: {msg}") from None
 
     @classmethod
     def default(cls) -> Plan:
@@ -516,10 +532,10 @@ class Plan:
             else:
                 name = {"duration_s": "duration", "fs_hz": "fs"}.get(key, key)
                 kwargs[name] = value
-        if isinstance(kwargs.get("fs"), int):
-            kwargs["fs"] = float(kwargs["fs"])
-        if isinstance(kwargs.get("duration"), int):
-            kwargs["duration"] = float(kwargs["duration"])
+        for name in ("fs", "duration"):  # an integer is a number; a boolean is not
+            value = kwargs.get(name)
+            if isinstance(value, int) and not isinstance(value, bool):
+                kwargs[name] = float(value)
         plan = cls(parameters=parameters, **kwargs)
         if declared < plan.format_version:
             raise plan_error(
