@@ -121,4 +121,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # ``python -m synth.cli``: run the imported module's main, so that the
+    # commands' ``synth.cli.UserError`` is the class caught there
+    from synth.cli import main as _main
+
+    sys.exit(_main())

@@ -17,6 +17,7 @@ its argument parser, so other subcommands do not pay for it.
 from __future__ import annotations
 
 import argparse
+import math
 import warnings
 from pathlib import Path
 
@@ -111,6 +112,8 @@ def run(args: argparse.Namespace) -> int:
     from diagnose.report_text import format_summary
 
     # fail before a long analysis, not after it
+    if not (math.isfinite(args.n_std) and args.n_std >= 0):
+        raise ValueError(f"--n-std must be a finite number >= 0, got {args.n_std}")
     _check_output_dir(args.json, "--json")
     _check_output_dir(args.plot, "--plot")
     previous = warnings.formatwarning

@@ -10,8 +10,23 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
-__all__ = ["add_point_arguments", "check_point_arguments", "one_line_warning"]
+from synth import budget
+
+__all__ = [
+    "add_point_arguments",
+    "check_point_arguments",
+    "check_point_budget",
+    "one_line_warning",
+    "say_estimate",
+]
+
+DRIVE_SETTLE_SECONDS = 0.91
+"""The default --transient-seconds (synth.nonlinear.DRIVE_SETTLE_TIME) [s]."""
+
+STEPS_PER_MESH = 48
+"""Fewest integrator steps per mesh period of a nonlinear point [-]."""
 
 
 def one_line_warning(
@@ -61,3 +76,54 @@ def check_point_arguments(args: argparse.Namespace) -> None:
     ts = args.transient_seconds
     if ts is not None and not (math.isfinite(ts) and ts >= 0):
         raise ValueError(f"--transient-seconds must be a number >= 0, got {ts}")
+
+
+def check_point_budget(
+    args: argparse.Namespace,
+    points: int,
+    workers: int,
+    hint: str = "a shorter --transient-seconds or --record",
+) -> float:
+    """Refuse points that cannot fit here; return their CPU time, at least [s].
+
+    A point integrates max(--transient mesh periods, --transient-seconds)
+    and then --record mesh periods, with at least :data:`STEPS_PER_MESH`
+    steps per mesh period and a step of at most
+    :data:`synth.budget.MAX_STEP`; it keeps its Poincaré points (8 B per
+    recorded mesh period) and, while it runs, its recorded integrator
+    states.
+    """
+    ts = (
+        DRIVE_SETTLE_SECONDS
+        if args.transient_seconds is None
+        else args.transient_seconds
+    )
+    periods = args.transient + args.record
+    steps = max(STEPS_PER_MESH * periods, budget.integrator_steps(ts))
+    running = budget.BYTES_PER_STEP * STEPS_PER_MESH * args.record
+    memory = points * 8.0 * args.record + min(points, workers) * running
+    seconds = points * steps / budget.STEPS_PER_SECOND
+    what = (
+        f"{points} point{'s' if points > 1 else ''} of max(--transient "
+        f"{args.transient} mesh periods, --transient-seconds {ts:g}) + --record "
+        f"{args.record} mesh periods"
+    )
+    budget.check_fits(
+        what,
+        memory=memory,
+        seconds=seconds,
+        workers=min(points, workers),
+        hint=hint,
+    )
+    return seconds
+
+
+def say_estimate(command: str, seconds: float, detail: str = "") -> None:
+    """Print, before a long job starts, how long it is estimated to take."""
+    if seconds >= 3:
+        print(
+            f"gearspall {command}: estimated at least {budget.format_seconds(seconds)}"
+            f"{detail}",
+            file=sys.stderr,
+            flush=True,
+        )

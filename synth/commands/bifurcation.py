@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 
 from synth.cli import UserError
-from synth.commands._common import add_point_arguments, check_point_arguments
+from synth.commands._common import (
+    add_point_arguments,
+    check_point_arguments,
+    check_point_budget,
+    say_estimate,
+)
 from synth.nonlinear import plot_bifurcation, plot_waterfall, sweep
 from synth.params import GearPair, parse_spall
 
@@ -72,7 +78,22 @@ def run(args: argparse.Namespace) -> int:
                 f"--{'from' if name == 'start' else 'to' if name == 'stop' else name} "
                 f"must be a number > 0, got {v}"
             )
+    if args.workers is not None and args.workers < 1:
+        raise UserError(f"--workers must be an integer >= 1, got {args.workers}")
     check_point_arguments(args)
+    workers = args.workers or os.cpu_count() or 1
+    points = args.steps * (2 if args.continuation else 1)
+    seconds = check_point_budget(
+        args,
+        points,
+        1 if args.continuation else workers,
+        hint="fewer --steps, a shorter --transient-seconds or --record",
+    )
+    say_estimate(
+        "bifurcation",
+        seconds / (1 if args.continuation else min(points, workers)),
+        f" ({points} points)",
+    )
     values = np.linspace(args.start, args.stop, args.steps)
     result = sweep(
         GearPair.paper(),

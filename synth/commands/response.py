@@ -7,7 +7,12 @@ import math
 from pathlib import Path
 
 from synth.cli import UserError
-from synth.commands._common import add_point_arguments, check_point_arguments
+from synth.commands._common import (
+    add_point_arguments,
+    check_point_arguments,
+    check_point_budget,
+    say_estimate,
+)
 from synth.nonlinear import plot_response_panel, run_point
 from synth.params import GearPair, parse_spall
 
@@ -35,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
         if not (math.isfinite(v) and v > 0):
             raise UserError(f"--{name} must be a number > 0, got {v}")
     check_point_arguments(args)
+    say_estimate("response", check_point_budget(args, 1, 1))
     point = run_point(
         GearPair.paper(),
         parse_spall(args.spall),

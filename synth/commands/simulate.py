@@ -8,7 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from synth import budget
 from synth.cli import UserError
+from synth.commands._common import say_estimate
 from synth.dynamics import (
     Backlash,
     Friction,
@@ -185,9 +187,29 @@ def _check_run(args: argparse.Namespace, pair: GearPair, load: Load) -> None:
     raise UserError(f"{source} is {why}: {hint}")
 
 
+SETTLE_SECONDS = 0.1
+"""Default settling time of a simulation before the record (Integration) [s]."""
+
+
+def _check_budget(args: argparse.Namespace) -> float:
+    """Refuse a run that cannot fit in memory or time; return its CPU time [s]."""
+    steps = budget.integrator_steps(args.duration + SETTLE_SECONDS, args.fs)
+    fit = budget.available_memory() / budget.BYTES_PER_STEP
+    longest = max(0.0, fit / budget.integrator_steps(1.0, args.fs) - SETTLE_SECONDS)
+    seconds = steps / budget.STEPS_PER_SECOND
+    budget.check_fits(
+        f"--duration {args.duration:g} s ({steps:.3g} integrator steps)",
+        memory=steps * budget.BYTES_PER_STEP,
+        seconds=seconds,
+        hint=f"at most about --duration {longest:.3g} fits in this machine's memory",
+    )
+    return seconds
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the simulation and write the outputs."""
     _check_flags(args)
+    say_estimate("simulate", _check_budget(args))
     pair = GearPair.paper()
     load = Load(power=args.power * 1e3, torque=args.torque)
     _check_run(args, pair, load)

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from synth import __version__
+from synth import __version__, budget
 from synth.dataset import store
 from synth.dataset.blocks import Block, run_dask, run_local
 from synth.dataset.draw import RunSpec, draw_runs
@@ -99,6 +99,7 @@ _NOT_SIGNAL_SOURCES = (
     "dataset/store.py",
     "dataset/integrity.py",
     "dataset/verify.py",
+    "budget.py",
 )
 """Sources under synth/ that do not affect a run's signals or labels (with every
 ``__init__.py``, which only re-exports)."""
@@ -357,13 +358,59 @@ def generate_dataset(
     ):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     channels = sim.channels(plan.sensor_unit)
-    specs = draw_runs(plan, master)
-    labels = label_frame(specs, plan, channels)
-    fresh = _manifest(plan, master, channels, sim, len(specs))
-    if existing is not None:
-        _check_resumable(loc, existing, fresh)
-    manifest = fresh if existing is None else existing
-    if overwrite and existing is None and loc.is_dataset():
+    n_workers = _default_workers() if workers is None else workers
+    estimate = _check_budget(
+        loc, plan, len(channels), sim, n_workers=None if scheduler else n_workers
+    )
+    client = _connect(scheduler)  # before anything is written
+    try:
+        if progress:
+            print(f"dataset {_name(loc)}: {estimate}", file=sys.stderr, flush=True)
+        specs = draw_runs(plan, master)
+        labels = label_frame(specs, plan, channels)
+        fresh = _manifest(plan, master, channels, sim, len(specs))
+        if existing is not None:
+            _check_resumable(loc, existing, fresh)
+        return _write(
+            loc,
+            fresh if existing is None else existing,
+            plan=plan,
+            specs=specs,
+            labels=labels,
+            channels=channels,
+            sim=sim,
+            new=existing is None,
+            overwrite=overwrite,
+            run=(
+                (lambda tasks, on_done: run_dask(tasks, client, on_done))
+                if client is not None
+                else (lambda tasks, on_done: run_local(tasks, n_workers, on_done))
+            ),
+            progress=progress,
+            t_start=t_start,
+        )
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+
+
+def _write(
+    loc: store.Location,
+    manifest: dict[str, Any],
+    *,
+    plan: Plan,
+    specs: Sequence[RunSpec],
+    labels: pd.DataFrame,
+    channels: Sequence[Channel],
+    sim: Simulator,
+    new: bool,
+    overwrite: bool,
+    run: Any,
+    progress: bool,
+    t_start: float,
+) -> GenerationReport:
+    """Lay out (or repair) the dataset, run its pending blocks, finalise it."""
+    if overwrite and new and loc.is_dataset():
         store.remove_dataset(loc)  # only the dataset's own entries
     layout: dict[str, Any] = {
         "shape": (len(specs), len(channels), plan.n_samples),
@@ -376,7 +423,7 @@ def generate_dataset(
         "manifest": manifest,
     }
     damaged = False
-    if existing is None:
+    if new:
         store.create(loc, labels=labels, **layout)
     else:
         damaged = _repair(loc, layout)
@@ -386,14 +433,91 @@ def generate_dataset(
         return _report(loc, manifest, 0, t_start)
     try:
         with _progress(tasks, loc, enabled=progress) as on_done:
-            if scheduler is not None:
-                run_dask(tasks, scheduler, on_done)
-            elif tasks:
-                n_workers = _default_workers() if workers is None else workers
-                run_local(tasks, n_workers, on_done)
+            if tasks:
+                run(tasks, on_done)
     finally:
         manifest, labels = _finalize(loc, manifest, labels)
     return _report(loc, manifest, len(tasks), t_start)
+
+
+CONNECT_TIMEOUT = 5.0
+"""Seconds to wait for a Dask scheduler before giving up [s]."""
+
+
+def _connect(scheduler: Any) -> Any:
+    """Return a ``distributed.Client`` for ``scheduler`` (None for none).
+
+    An address that does not answer within :data:`CONNECT_TIMEOUT` is a
+    one-line :class:`OSError` naming it.
+    """
+    if scheduler is None:
+        return None
+    from distributed import Client
+
+    if isinstance(scheduler, Client):
+        return scheduler
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, ValueError, TypeError) as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise OSError(
+            f"cannot reach the Dask scheduler at {scheduler} within "
+            f"{CONNECT_TIMEOUT:g} s ({why}); is it running, and is the address "
+            "right?"
+        ) from None
+
+
+def _name(loc: store.Location) -> str:
+    return os.path.basename(loc.root.rstrip("/"))
+
+
+def _check_budget(
+    loc: store.Location,
+    plan: Plan,
+    n_channels: int,
+    sim: Simulator,
+    *,
+    n_workers: int | None,
+) -> str:
+    """Refuse a dataset that cannot fit; return a one-line estimate of its cost.
+
+    Lower bounds (:mod:`synth.budget`): the driver holds every record's
+    specification and label row; a worker a block's signals and, with the
+    physics, the integrator states of one run; the disk the signals
+    (float32, compressed at best to half; local directories only); the time
+    is drawing the records plus, with the physics, integrating them
+    (``n_workers`` None: a Dask cluster of unknown size, no time limit).
+    """
+    n = plan.n_records
+    physics = isinstance(sim, PhysicsSimulator)
+    steps = budget.integrator_steps(plan.duration, plan.fs) if physics else 0.0
+    block = plan.block_size * n_channels * plan.n_samples * 4.0
+    per_worker = block + steps * budget.BYTES_PER_STEP
+    n_blocks = math.ceil(n / plan.block_size)
+    local = n_workers if n_workers is not None else 0
+    memory = n * budget.BYTES_PER_RECORD + min(local, n_blocks) * per_worker
+    disk = 0.5 * n * n_channels * plan.n_samples * 4.0
+    draw = n * budget.SECONDS_PER_RECORD
+    cpu = n * steps / budget.STEPS_PER_SECOND
+    wall = draw + (cpu / n_workers if n_workers else 0.0)
+    what = (
+        f"{n} runs of {plan.duration:g} s at {plan.fs:g} Hz"
+        if n_workers is None or n_workers == 1
+        else f"{n} runs of {plan.duration:g} s at {plan.fs:g} Hz on {n_workers} workers"
+    )
+    budget.check_fits(
+        what,
+        memory=memory,
+        seconds=wall,
+        disk=disk,
+        disk_path=loc.root if loc.local else None,
+        hint="fewer runs (--n, n_runs) or shorter ones (duration_s)",
+    )
+    where = f" on {n_workers} workers" if n_workers else " of drawing, then the cluster"
+    return (
+        f"{n} runs of {plan.duration:g} s in {n_blocks} blocks; estimated at least "
+        f"{budget.format_seconds(wall)}{where}, {budget.format_bytes(disk)} on disk"
+    )
 
 
 def _existing_manifest(
