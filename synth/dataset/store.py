@@ -91,7 +91,15 @@ class Location:
 
     def __init__(self, url: str | os.PathLike[str]) -> None:
         self.url = os.fspath(url)
-        self.fs, self.root = fsspec.core.url_to_fs(self.url)
+        try:
+            self.fs, self.root = fsspec.core.url_to_fs(self.url)
+        except ImportError as exc:
+            protocol = self.url.split("://", 1)[0]
+            raise OSError(
+                f"{self.url}: the {protocol}:// file system is not installed "
+                f"({first_line(exc)}); install the cloud extra: "
+                "pip install 'gearspall[cloud]'"
+            ) from None
         self.local = isinstance(self.fs, LocalFileSystem)
         if self.local:  # absolute, so that workers anywhere write to the same place
             self.root = os.path.abspath(self.root)
