@@ -13,8 +13,12 @@ about 6 on 2 cores; the figures of docs/reliability in the issue-12 note):
 
 * the integrator step of the paper pair is 1.11e-5 s whatever the speed
   (the accuracy bound ω_max h <= 0.35), or 1/fs if smaller;
-* ``simulate`` keeps 123-171 bytes per integrator step at its peak;
-* the integrator advances 1.9e5-2.4e5 steps per second on one core;
+* ``simulate`` keeps 123-171 bytes per integrator step at its peak; the
+  bound used is what no integrator can avoid, the result: 15 float64
+  channels per output sample (:data:`BYTES_PER_SAMPLE`);
+* the integrator advances 1.9e5-2.4e5 steps per second on one loaded core
+  (the README's 0.34 CPU-seconds per 2.2 s benchmark run is 5.8e5 on an
+  idle one); the bound used is 2e6;
 * ``draw_runs`` takes about 0.03 s per record of the benchmark plan (the
   spall-fit check of each spalled run) and the driver holds about 7 kB
   per record (run specification and label row).
@@ -28,7 +32,7 @@ import shutil
 
 __all__ = [
     "BYTES_PER_RECORD",
-    "BYTES_PER_STEP",
+    "BYTES_PER_SAMPLE",
     "MAX_SECONDS",
     "STEPS_PER_SECOND",
     "available_memory",
@@ -42,11 +46,13 @@ __all__ = [
 MAX_STEP = 1.2e-5
 """Largest integrator step of the paper pair [s] (measured 1.11e-5 s)."""
 
-BYTES_PER_STEP = 100.0
-"""Memory a simulation keeps per integrator step, at least [B] (measured 123-171)."""
+BYTES_PER_SAMPLE = 15 * 8.0
+"""Memory of a simulation per output sample, at least [B]: the ``Response``'s
+15 float64 channels (measured: 123-171 B per integrator step, several steps
+per sample)."""
 
-STEPS_PER_SECOND = 5e5
-"""Integrator steps per second on one core, at most (measured 1.9e5-2.4e5) [1/s]."""
+STEPS_PER_SECOND = 2e6
+"""Integrator steps per second on one core, at most [1/s] (measured 1.9e5-5.8e5)."""
 
 SECONDS_PER_RECORD = 0.01
 """Drawing one record of a plan takes at least this [s] (measured about 0.03)."""

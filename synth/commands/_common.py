@@ -90,8 +90,7 @@ def check_point_budget(
     and then --record mesh periods, with at least :data:`STEPS_PER_MESH`
     steps per mesh period and a step of at most
     :data:`synth.budget.MAX_STEP`; it keeps its Poincaré points (8 B per
-    recorded mesh period) and, while it runs, its recorded integrator
-    states.
+    recorded mesh period).
     """
     ts = (
         DRIVE_SETTLE_SECONDS
@@ -100,8 +99,7 @@ def check_point_budget(
     )
     periods = args.transient + args.record
     steps = max(STEPS_PER_MESH * periods, budget.integrator_steps(ts))
-    running = budget.BYTES_PER_STEP * STEPS_PER_MESH * args.record
-    memory = points * 8.0 * args.record + min(points, workers) * running
+    memory = points * 8.0 * args.record
     seconds = points * steps / budget.STEPS_PER_SECOND
     what = (
         f"{points} point{'s' if points > 1 else ''} of max(--transient "

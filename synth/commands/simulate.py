@@ -194,14 +194,15 @@ SETTLE_SECONDS = 0.1
 def _check_budget(args: argparse.Namespace) -> float:
     """Refuse a run that cannot fit in memory or time; return its CPU time [s]."""
     steps = budget.integrator_steps(args.duration + SETTLE_SECONDS, args.fs)
-    fit = budget.available_memory() / budget.BYTES_PER_STEP
-    longest = max(0.0, fit / budget.integrator_steps(1.0, args.fs) - SETTLE_SECONDS)
+    samples = args.duration * args.fs
+    longest = budget.available_memory() / budget.BYTES_PER_SAMPLE / args.fs
     seconds = steps / budget.STEPS_PER_SECOND
     budget.check_fits(
-        f"--duration {args.duration:g} s ({steps:.3g} integrator steps)",
-        memory=steps * budget.BYTES_PER_STEP,
+        f"--duration {args.duration:g} s at --fs {args.fs:g} Hz "
+        f"({samples:.3g} samples, {steps:.3g} integrator steps)",
+        memory=samples * budget.BYTES_PER_SAMPLE,
         seconds=seconds,
-        hint=f"at most about --duration {longest:.3g} fits in this machine's memory",
+        hint=f"--duration must be well under {longest:.3g} s to fit in memory here",
     )
     return seconds
 

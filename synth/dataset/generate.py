@@ -357,6 +357,7 @@ def generate_dataset(
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    loc.check_writable()
     channels = sim.channels(plan.sensor_unit)
     n_workers = _default_workers() if workers is None else workers
     estimate = _check_budget(
@@ -492,7 +493,7 @@ def _check_budget(
     physics = isinstance(sim, PhysicsSimulator)
     steps = budget.integrator_steps(plan.duration, plan.fs) if physics else 0.0
     block = plan.block_size * n_channels * plan.n_samples * 4.0
-    per_worker = block + steps * budget.BYTES_PER_STEP
+    per_worker = block + (plan.n_samples * budget.BYTES_PER_SAMPLE if physics else 0)
     n_blocks = math.ceil(n / plan.block_size)
     local = n_workers if n_workers is not None else 0
     memory = n * budget.BYTES_PER_RECORD + min(local, n_blocks) * per_worker

@@ -111,6 +111,23 @@ class Location:
     def __reduce__(self) -> tuple[Any, ...]:
         return (Location, (self.url,))
 
+    def check_writable(self) -> None:
+        """Raise a one-line :class:`OSError` if a local root cannot be created.
+
+        The nearest existing ancestor must be a directory that can be written
+        (root too is refused by a read-only mount or a file in the way).
+        Object stores are not probed: their refusals come with the first write.
+        """
+        if not self.local:
+            return
+        p = self.root
+        while not os.path.exists(p) and os.path.dirname(p) != p:
+            p = os.path.dirname(p)
+        if not os.path.isdir(p):
+            raise OSError(f"cannot write {self.url}: {p} is a file, not a directory")
+        if not os.access(p, os.W_OK | os.X_OK):
+            raise OSError(f"cannot write {self.url}: {p} is not writable")
+
     def path(self, *parts: str) -> str:
         """Join ``parts`` under the root."""
         return "/".join([self.root.rstrip("/"), *parts])
