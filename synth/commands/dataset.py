@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from synth.dataset import Plan, generate_dataset
+from synth.dataset import Plan, check_dataset, generate_dataset
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -62,6 +62,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="Dask distributed scheduler address (e.g. tcp://host:8786); its workers "
         "write their blocks to --out directly, so it must be reachable from them",
     )
+    parser.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="check the plan, the flags, the target and the request's size, print "
+        "what it would take (runs, blocks, time, disk) and write nothing",
+    )
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument(
         "--resume",
@@ -77,6 +83,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Generate the dataset; exit status 0 when it is complete."""
     plan = Plan.resolve(args.plan) if args.plan else None
+    if args.dry_run:
+        estimate = check_dataset(
+            args.out,
+            plan,
+            n=args.n,
+            seed=args.seed,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            overwrite=args.overwrite,
+        )
+        print(f"{args.out}: {estimate} (dry run: nothing written)")
+        return 0
     report = generate_dataset(
         args.out,
         plan,

@@ -44,7 +44,12 @@ from synth.dataset.distributions import (
     Uniform,
 )
 from synth.dataset.draw import RunSpec, draw_runs
-from synth.dataset.generate import GenerationReport, code_fingerprint, generate_dataset
+from synth.dataset.generate import (
+    GenerationReport,
+    check_dataset,
+    code_fingerprint,
+    generate_dataset,
+)
 from synth.dataset.integrity import DatasetError
 from synth.dataset.labels import label_frame
 from synth.dataset.machines import Machines
@@ -90,6 +95,7 @@ __all__ = [
     "SpallSize",
     "Uniform",
     "Verification",
+    "check_dataset",
     "code_fingerprint",
     "draw_runs",
     "expected_class_counts",

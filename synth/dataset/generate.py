@@ -42,7 +42,7 @@ from synth.dataset.simulator import PhysicsSimulator, Simulator
 from synth.dataset.verify import verify_dataset
 from synth.sensor import FILTERS, Channel
 
-__all__ = ["GenerationReport", "code_fingerprint", "generate_dataset"]
+__all__ = ["GenerationReport", "check_dataset", "code_fingerprint", "generate_dataset"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -288,6 +288,87 @@ def _finalize(
     return manifest, labels
 
 
+@dataclass(frozen=True, slots=True)
+class _Request:
+    """A checked request: everything :func:`generate_dataset` needs to start."""
+
+    sim: Any
+    loc: store.Location
+    existing: dict[str, Any] | None
+    plan: Plan
+    seed: int
+    channels: tuple[Channel, ...]
+    n_workers: int
+    estimate: str
+
+
+def _prepare(
+    out: str | os.PathLike[str],
+    plan: Plan | None,
+    n: int | None,
+    seed: int | None,
+    workers: int | None,
+    scheduler: Any,
+    resume: bool,
+    overwrite: bool,
+    simulator: Simulator | None,
+) -> _Request:
+    """Check every argument and the request's size; nothing is read but the target."""
+    if resume and overwrite:
+        raise ValueError("give resume or overwrite, not both")
+    sim: Simulator = PhysicsSimulator() if simulator is None else simulator
+    loc = store.Location(out)
+    existing = _existing_manifest(loc, resume=resume, overwrite=overwrite)
+    # everything is checked before anything is removed or written
+    plan, master = _resolve_plan(plan, n, seed, existing)
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    loc.check_writable()
+    channels = tuple(sim.channels(plan.sensor_unit))
+    n_workers = _default_workers() if workers is None else workers
+    estimate = _check_budget(
+        loc, plan, len(channels), sim, n_workers=None if scheduler else n_workers
+    )
+    return _Request(sim, loc, existing, plan, master, channels, n_workers, estimate)
+
+
+def check_dataset(
+    out: str | os.PathLike[str],
+    plan: Plan | None = None,
+    *,
+    n: int | None = None,
+    seed: int | None = None,
+    workers: int | None = None,
+    scheduler: Any = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    simulator: Simulator | None = None,
+) -> str:
+    """Check a request as :func:`generate_dataset` would, writing nothing.
+
+    Every argument, the plan, the target and the request's size
+    (:mod:`synth.budget`) are checked, and a scheduler is contacted; the runs
+    are not drawn. Parameters are those of :func:`generate_dataset`.
+
+    Returns
+    -------
+    str
+        One line: runs, blocks, the estimated time and disk space.
+
+    Raises
+    ------
+    ValueError, OSError
+        What :func:`generate_dataset` would raise before writing.
+    """
+    req = _prepare(out, plan, n, seed, workers, scheduler, resume, overwrite, simulator)
+    client = _connect(scheduler)
+    if client is not None and client is not scheduler:
+        client.close()
+    return req.estimate
+
+
 def generate_dataset(
     out: str | os.PathLike[str],
     plan: Plan | None = None,
@@ -346,23 +427,15 @@ def generate_dataset(
         ``out`` cannot be written.
     """
     t_start = time.perf_counter()
-    if resume and overwrite:
-        raise ValueError("give resume or overwrite, not both")
-    sim: Simulator = PhysicsSimulator() if simulator is None else simulator
-    loc = store.Location(out)
-    existing = _existing_manifest(loc, resume=resume, overwrite=overwrite)
-    # everything is checked before anything is removed or written
-    plan, master = _resolve_plan(plan, n, seed, existing)
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    loc.check_writable()
-    channels = sim.channels(plan.sensor_unit)
-    n_workers = _default_workers() if workers is None else workers
-    estimate = _check_budget(
-        loc, plan, len(channels), sim, n_workers=None if scheduler else n_workers
+    req = _prepare(out, plan, n, seed, workers, scheduler, resume, overwrite, simulator)
+    sim, loc, existing, plan, master = (
+        req.sim,
+        req.loc,
+        req.existing,
+        req.plan,
+        req.seed,
     )
+    channels, n_workers, estimate = req.channels, req.n_workers, req.estimate
     client = _connect(scheduler)  # before anything is written
     try:
         if progress:

@@ -436,6 +436,11 @@ class Plan:
                 data = tomllib.load(f)
             except tomllib.TOMLDecodeError as exc:
                 raise plan_error(f"{path}: {exc}") from None
+            except UnicodeDecodeError as exc:
+                raise plan_error(
+                    f"{path} is not UTF-8 text (byte {exc.object[exc.start]:#04x} at "
+                    f"offset {exc.start}); a plan file is TOML, UTF-8"
+                ) from None
         if not data:
             raise plan_error(
                 f"{path} is empty (no keys, or only comments): a plan file states "

@@ -135,7 +135,13 @@ class Base:
 
 
 BASES = (
-    Base("benchmark", _bundled("benchmark", {"n_runs": "8", "count": "1"})),
+    Base(
+        "benchmark",
+        _bundled(
+            "benchmark",
+            {"n_runs": "8", "count": "1", "min_runs": "0", "max_ratio": "100"},
+        ),
+    ),
     Base("incipient", _bundled("incipient", {"n_runs": "6"})),
     Base("small1", SMALL_1),
     Base("small2", SMALL_2),
