@@ -29,6 +29,9 @@ from plan_fuzz import run_fuzz
 
 
 def _progress(index: int, result) -> None:
+    if result.failures and result.failures[-1][0] == index:  # as it happens
+        _, base, mutation, why = result.failures[-1]
+        print(f"  FAIL case {index} ({base}, {mutation}): {why}", file=sys.stderr)
     if index % 1000 == 0:
         print(
             f"  {index} cases, {len(result.failures)} failures",
@@ -43,12 +46,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--limit", type=float, default=10.0, help="seconds per case")
     parser.add_argument("--subprocess-every", type=int, default=500)
+    parser.add_argument(
+        "--budget", type=float, default=float("inf"), help="stop after this [s]"
+    )
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         result = run_fuzz(
             args.seed,
             args.cases,
             Path(tmp),
+            budget_s=args.budget,
             limit_s=args.limit,
             subprocess_every=args.subprocess_every,
             progress=_progress,

@@ -307,8 +307,8 @@ def make_case(seed: int, index: int) -> Case:
 # running and judging
 
 
-class _Timeout(Exception):
-    pass
+class _Timeout(BaseException):
+    """Raised by SIGALRM; a BaseException, so no ``except Exception`` swallows it."""
 
 
 @contextlib.contextmanager
@@ -422,6 +422,9 @@ def run_fuzz(
     progress: Callable[[int, Fuzz], None] | None = None,
 ) -> Fuzz:
     """Run cases ``0..n_cases-1`` of ``seed`` until the time budget is spent."""
+    from synth import cli
+
+    cli.build_parser()  # import every command before the clock runs
     result = Fuzz(seed)
     t0 = time.monotonic()
     for index in range(n_cases):
