@@ -1,8 +1,8 @@
 """Fuzzing plan files through ``gearspall dataset --dry-run`` (issue 12), CI-sized.
 
-Seeded and bounded in time: the cases of ``tests/helpers/plan_fuzz.py``
-(mutations of the bundled plans and of small format-1 and format-2 plans)
-run for at most about 40 s here; every case must end in exit 0 with one
+Seeded and fixed: 250 cases of ``tests/helpers/plan_fuzz.py`` (mutations
+of the bundled plans and of small format-1 and format-2 plans), about 30 s
+on this 2-core machine under load; every case must end in exit 0 with one
 estimate line, or exit 2 with one error line naming the plan file, never a
 traceback, never a written file, never over its time limit. The same
 cases, more of them: ``python benchmarks/fuzz_plans.py --cases 10000``.
@@ -35,13 +35,14 @@ def test_the_unmutated_bases_are_valid_plans(tmp_path):
 
 @pytest.mark.slow
 def test_fuzz_plans(tmp_path):
-    result = run_fuzz(SEED, 3000, tmp_path, budget_s=40.0, limit_s=10.0,
-                      subprocess_every=250)  # fmt: skip
+    # a fixed set of cases (the same on any machine, as the recordings fuzz):
+    # 250 took ~30 s here at a load average of 12 (336 fitted in 40 s)
+    result = run_fuzz(SEED, 250, tmp_path, limit_s=10.0, subprocess_every=125)
     report = "\n".join(
         f"case {index} ({base}, {mutation}): {why}"
         for index, base, mutation, why in result.failures[:20]
     )
     assert not result.failures, f"{len(result.failures)} failures:\n{report}"
-    assert result.cases >= 100, f"only {result.cases} cases in the time budget"
+    assert result.cases == 250
     assert result.outcomes["accepted"] > 0 and result.outcomes["refused"] > 0
     assert result.outcomes["timeout"] == result.outcomes["crash"] == 0
