@@ -93,8 +93,30 @@ def test_a_plan_that_cannot_fit_is_refused_saying_how_much(text, tmp_path):
         ("format = 2\nduration_s = true\n", "duration_s must be a number"),
         ("format = 2\nfs_hz = false\n", "fs_hz must be a number"),
         ("format = 2\nn_runs = 1e12\n", "n_runs must be an integer"),
+        # found by the plan fuzz: overflow in the plan's own arithmetic, and a
+        # loop over records before any size check
+        ("format = 2\nduration_s = 1e308\n", "too large"),
+        (
+            "format = 2\n[[spall_levels]]\nwidth_mm = 1e308\nlength_mm = 4\n"
+            "depth_mm = 0.2\n",
+            "too large",
+        ),
+        (
+            "format = 2\n[machines]\ncount = 1\nspalled_records = 1000000000000000\n",
+            "records",
+        ),
     ],
-    ids=["empty", "comments", "no-format", "duration-bool", "fs-bool", "n-float"],
+    ids=[
+        "empty",
+        "comments",
+        "no-format",
+        "duration-bool",
+        "fs-bool",
+        "n-float",
+        "duration-overflow",
+        "level-overflow",
+        "machine-records",
+    ],
 )
 def test_a_plan_that_says_nothing_or_a_boolean_is_an_error(text, match, tmp_path):
     plan = _plan(tmp_path, text)

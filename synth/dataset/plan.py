@@ -75,6 +75,10 @@ machines, sizes between spall levels and level weights, ``spall.x_position``,
 severity-balance check; every format-1 file reads unchanged, and a file
 that declares ``format = 1`` may not use them."""
 
+MAX_RECORDS = 10**9
+"""Most records a plan may have: the driver holds ~4-7 kB per record, so a
+billion is terabytes (``synth.budget`` refuses smaller requests by memory)."""
+
 BUNDLED_PLANS = ("benchmark", "incipient")
 """Plans shipped in ``synth/plans/`` (``--plan NAME``); see docs/plan_format.md."""
 
@@ -281,6 +285,12 @@ class Plan:
             raise plan_error(f"seed must be an integer >= 0, got {self.seed!r}")
         if self.n_records == 0:
             raise plan_error("the plan has no runs (n_runs = 0 and no progressions)")
+        if self.n_records > MAX_RECORDS:
+            raise plan_error(
+                f"the plan has {self.n_records:.3g} records (runs, progression and "
+                f"machine records); at most {MAX_RECORDS:.0e} fit in one dataset, "
+                "whose driver holds every record's label row"
+            )
 
     def _check_cells(self) -> None:
         for name, param, key in (
@@ -457,6 +467,11 @@ class Plan:
         except ValueError as exc:
             msg = str(exc).removeprefix("plan: ")
             raise plan_error(f"{path}: {msg}") from None
+        except OverflowError as exc:  # a number so large that arithmetic overflows
+            raise plan_error(
+                f"{path}: a number is too large to compute with ({exc}); give "
+                "values in the plan file's units (mm, rpm, s, Hz ...)"
+            ) from None
 
     @classmethod
     def default(cls) -> Plan:
