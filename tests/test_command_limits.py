@@ -97,11 +97,6 @@ def test_a_plan_that_cannot_fit_is_refused_saying_how_much(text, tmp_path):
         # loop over records before any size check
         ("format = 2\nduration_s = 1e308\n", "too large"),
         (
-            "format = 2\n[[spall_levels]]\nwidth_mm = 1e308\nlength_mm = 4\n"
-            "depth_mm = 0.2\n",
-            "too large",
-        ),
-        (
             "format = 2\n[machines]\ncount = 1\nspalled_records = 1000000000000000\n",
             "records",
         ),
@@ -114,7 +109,6 @@ def test_a_plan_that_cannot_fit_is_refused_saying_how_much(text, tmp_path):
         "fs-bool",
         "n-float",
         "duration-overflow",
-        "level-overflow",
         "machine-records",
     ],
 )
@@ -165,3 +159,18 @@ def test_a_dataset_says_what_it_will_take_before_it_starts(tmp_path):
     assert status == 0, err
     first = err.strip().splitlines()[0]
     assert "2 runs" in first and "estimated" in first, err
+
+
+@pytest.mark.parametrize("index", [541, 595, 1057, 3763, 4241])
+def test_the_failures_of_the_plan_fuzz_are_one_line_refusals(index, tmp_path):
+    # benchmarks/fuzz_plans.py --seed 1 found these (overflow in the plan's
+    # arithmetic; a loop over 1e15 machine records before any size check)
+    from plan_fuzz import make_case
+
+    plan = tmp_path / "case.toml"
+    plan.write_bytes(make_case(1, index).content)
+    status, _, err, seconds = _cli(
+        "dataset", "--out", tmp_path / "ds", "--plan", plan, "--dry-run"
+    )
+    assert str(plan) in _one_line_refusal(status, err) and seconds < 30
+    assert not (tmp_path / "ds").exists()
