@@ -50,7 +50,7 @@ def test_help_lists_every_flag_with_units(capsys):
 )
 def test_bad_plan_is_one_line_exit_2_before_any_work(tmp_path, capsys, text, match):
     plan = tmp_path / "bad.toml"
-    plan.write_text(text)
+    plan.write_text("format = 2\n" + text)
     out = tmp_path / "ds"
     status, _, err = _run(capsys, "dataset", "--out", str(out), "--plan", str(plan))
     assert status == 2
@@ -151,6 +151,36 @@ def test_overwrite_with_a_bad_seed_keeps_the_dataset(tmp_path, capsys):
 def _tiny_plan(tmp_path):
     path = tmp_path / "tiny.toml"
     path.write_text(
-        "duration_s = 0.02\nfs_hz = 5000\nblock_size = 1\nhealthy_fraction = 1.0\n"
+        "format = 2\nduration_s = 0.02\nfs_hz = 5000\nblock_size = 1\n"
+        "healthy_fraction = 1.0\n"
     )
     return path
+
+
+@pytest.mark.slow
+def test_verify_then_resume_repairs_a_deleted_chunk_through_the_cli(tmp_path, capsys):
+    # the real physics end to end: 2 runs in blocks of 1
+    out = tmp_path / "ds"
+    args = ("dataset", "--out", str(out), "--workers", "1")
+    status, _, err = _run(
+        capsys, *args, "--plan", str(_tiny_plan(tmp_path)), "--n", "2", "--seed", "4"
+    )
+    assert status == 0, err
+    chunk = out / "signals.zarr/signals/c/1/0/0"
+    want = chunk.read_bytes()
+    labels = (out / "labels.parquet").read_bytes()
+    status, stdout, _ = _run(capsys, "dataset-info", str(out), "--verify")
+    assert status == 0 and "2 blocks and the labels verified" in stdout
+    chunk.unlink()
+    status, _, err = _run(capsys, "dataset-info", str(out))
+    assert status == 2 and "c/1/0/0: is missing (run 1)" in err
+    status, stdout, _ = _run(capsys, "dataset-info", str(out), "--verify")
+    assert status == 1 and "run 1" in stdout and "--resume" in stdout
+    with pytest.warns(UserWarning, match="repairing 1 damaged file .*c/1/0/0"):
+        status, stdout, err = _run(capsys, *args, "--resume")
+    assert status == 0, err
+    assert "1 blocks written" in stdout
+    assert chunk.read_bytes() == want
+    assert (out / "labels.parquet").read_bytes() == labels
+    status, _, _ = _run(capsys, "dataset-info", str(out), "--verify")
+    assert status == 0

@@ -8,7 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from synth import budget
 from synth.cli import UserError
+from synth.commands._common import say_estimate
 from synth.dynamics import (
     Backlash,
     Friction,
@@ -185,9 +187,30 @@ def _check_run(args: argparse.Namespace, pair: GearPair, load: Load) -> None:
     raise UserError(f"{source} is {why}: {hint}")
 
 
+SETTLE_SECONDS = 0.1
+"""Default settling time of a simulation before the record (Integration) [s]."""
+
+
+def _check_budget(args: argparse.Namespace) -> float:
+    """Refuse a run that cannot fit in memory or time; return its CPU time [s]."""
+    steps = budget.integrator_steps(args.duration + SETTLE_SECONDS, args.fs)
+    samples = args.duration * args.fs
+    longest = budget.available_memory() / budget.BYTES_PER_SAMPLE / args.fs
+    seconds = steps / budget.STEPS_PER_SECOND
+    budget.check_fits(
+        f"--duration {args.duration:g} s at --fs {args.fs:g} Hz "
+        f"({samples:.3g} samples, {steps:.3g} integrator steps)",
+        memory=samples * budget.BYTES_PER_SAMPLE,
+        seconds=seconds,
+        hint=f"--duration must be well under {longest:.3g} s to fit in memory here",
+    )
+    return seconds
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the simulation and write the outputs."""
     _check_flags(args)
+    say_estimate("simulate", _check_budget(args))
     pair = GearPair.paper()
     load = Load(power=args.power * 1e3, torque=args.torque)
     _check_run(args, pair, load)

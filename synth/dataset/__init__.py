@@ -24,6 +24,8 @@ module               owns
 ``blocks``           the unit of work and the local / Dask executors
 ``generate``         :func:`generate_dataset`, the manifest, the code fingerprint
 ``store``            the on-disk layout and the lazy reader :func:`open_dataset`
+``integrity``        checksums of blocks and labels; :class:`DatasetError`
+``verify``           :func:`verify_dataset`, the full check against the checksums
 ===================  ===================================================================
 
 The run-level train / validation / test splits of the evaluation protocol are
@@ -42,7 +44,13 @@ from synth.dataset.distributions import (
     Uniform,
 )
 from synth.dataset.draw import RunSpec, draw_runs
-from synth.dataset.generate import GenerationReport, code_fingerprint, generate_dataset
+from synth.dataset.generate import (
+    GenerationReport,
+    check_dataset,
+    code_fingerprint,
+    generate_dataset,
+)
+from synth.dataset.integrity import DatasetError
 from synth.dataset.labels import label_frame
 from synth.dataset.machines import Machines
 from synth.dataset.parameters import PARAMETERS, SPEED_PROFILES, Parameter
@@ -59,6 +67,7 @@ from synth.dataset.simulator import (
 )
 from synth.dataset.sizes import Progressions, SpallSize
 from synth.dataset.store import Dataset, Location, open_dataset
+from synth.dataset.verify import Verification, verify_dataset
 
 __all__ = [
     "BUNDLED_PLANS",
@@ -67,6 +76,7 @@ __all__ = [
     "SPEED_PROFILES",
     "Choice",
     "Dataset",
+    "DatasetError",
     "Distribution",
     "Fixed",
     "GenerationReport",
@@ -84,6 +94,8 @@ __all__ = [
     "Simulator",
     "SpallSize",
     "Uniform",
+    "Verification",
+    "check_dataset",
     "code_fingerprint",
     "draw_runs",
     "expected_class_counts",
@@ -95,4 +107,5 @@ __all__ = [
     "severity_class",
     "simulate_physics",
     "twin_spec",
+    "verify_dataset",
 ]

@@ -32,16 +32,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from synth import __version__
+from synth import __version__, budget
 from synth.dataset import store
 from synth.dataset.blocks import Block, run_dask, run_local
 from synth.dataset.draw import RunSpec, draw_runs
+from synth.dataset.integrity import ALGORITHM
 from synth.dataset.labels import label_frame
 from synth.dataset.plan import Plan
 from synth.dataset.simulator import PhysicsSimulator, Simulator
+from synth.dataset.verify import verify_dataset
 from synth.sensor import FILTERS, Channel
 
-__all__ = ["GenerationReport", "code_fingerprint", "generate_dataset"]
+__all__ = ["GenerationReport", "check_dataset", "code_fingerprint", "generate_dataset"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -91,7 +93,15 @@ def _simulator_id(sim: Any) -> str:
     return f"{'.'.join(parts)}.{cls.__qualname__}"
 
 
-_NOT_SIGNAL_SOURCES = ("cli.py", "nonlinear.py", "commands", "dataset/store.py")
+_NOT_SIGNAL_SOURCES = (
+    "cli.py",
+    "nonlinear.py",
+    "commands",
+    "dataset/store.py",
+    "dataset/integrity.py",
+    "dataset/verify.py",
+    "budget.py",
+)
 """Sources under synth/ that do not affect a run's signals or labels (with every
 ``__init__.py``, which only re-exports)."""
 
@@ -237,6 +247,7 @@ def _finalize(
     """Bring labels and manifest up to date with the finished blocks."""
     records = store.done_blocks(loc)
     labels = store.merge_outcomes(labels, list(records.values()))
+    labels_sum = store.write_labels(loc, labels)
     counts = labels["status"].value_counts()
     failed = labels[labels["status"] == "failed"]
     complete = len(records) == manifest["n_blocks"]
@@ -264,10 +275,99 @@ def _finalize(
             {"run_id": int(i), "reason": str(r)}
             for i, r in zip(failed["run_id"], failed["failure_reason"], strict=True)
         ],
+        "checksums": {
+            "algorithm": ALGORITHM,
+            "blocks": {
+                str(b): {"signals": r["signals"], "chunk_bytes": r["chunk_bytes"]}
+                for b, r in sorted(records.items())
+                if "signals" in r
+            },
+            "labels": labels_sum,
+        },
     }
-    store.write_labels(loc, labels)
     loc.write_json(manifest, store.MANIFEST)
     return manifest, labels
+
+
+@dataclass(frozen=True, slots=True)
+class _Request:
+    """A checked request: everything :func:`generate_dataset` needs to start."""
+
+    sim: Any
+    loc: store.Location
+    existing: dict[str, Any] | None
+    plan: Plan
+    seed: int
+    channels: tuple[Channel, ...]
+    n_workers: int
+    estimate: str
+
+
+def _prepare(
+    out: str | os.PathLike[str],
+    plan: Plan | None,
+    n: int | None,
+    seed: int | None,
+    workers: int | None,
+    scheduler: Any,
+    resume: bool,
+    overwrite: bool,
+    simulator: Simulator | None,
+) -> _Request:
+    """Check every argument and the request's size; nothing is read but the target."""
+    if resume and overwrite:
+        raise ValueError("give resume or overwrite, not both")
+    sim: Simulator = PhysicsSimulator() if simulator is None else simulator
+    loc = store.Location(out)
+    existing = _existing_manifest(loc, resume=resume, overwrite=overwrite)
+    # everything is checked before anything is removed or written
+    plan, master = _resolve_plan(plan, n, seed, existing)
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    loc.check_writable()
+    channels = tuple(sim.channels(plan.sensor_unit))
+    n_workers = _default_workers() if workers is None else workers
+    estimate = _check_budget(
+        loc, plan, len(channels), sim, n_workers=None if scheduler else n_workers
+    )
+    return _Request(sim, loc, existing, plan, master, channels, n_workers, estimate)
+
+
+def check_dataset(
+    out: str | os.PathLike[str],
+    plan: Plan | None = None,
+    *,
+    n: int | None = None,
+    seed: int | None = None,
+    workers: int | None = None,
+    scheduler: Any = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    simulator: Simulator | None = None,
+) -> str:
+    """Check a request as :func:`generate_dataset` would, writing nothing.
+
+    Every argument, the plan, the target and the request's size
+    (:mod:`synth.budget`) are checked, and a scheduler is contacted; the runs
+    are not drawn. Parameters are those of :func:`generate_dataset`.
+
+    Returns
+    -------
+    str
+        One line: runs, blocks, the estimated time and disk space.
+
+    Raises
+    ------
+    ValueError, OSError
+        What :func:`generate_dataset` would raise before writing.
+    """
+    req = _prepare(out, plan, n, seed, workers, scheduler, resume, overwrite, simulator)
+    client = _connect(scheduler)
+    if client is not None and client is not scheduler:
+        client.close()
+    return req.estimate
 
 
 def generate_dataset(
@@ -328,53 +428,171 @@ def generate_dataset(
         ``out`` cannot be written.
     """
     t_start = time.perf_counter()
-    if resume and overwrite:
-        raise ValueError("give resume or overwrite, not both")
-    sim: Simulator = PhysicsSimulator() if simulator is None else simulator
-    loc = store.Location(out)
-    existing = _existing_manifest(loc, resume=resume, overwrite=overwrite)
-    # everything is checked before anything is removed or written
-    plan, master = _resolve_plan(plan, n, seed, existing)
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    channels = sim.channels(plan.sensor_unit)
-    specs = draw_runs(plan, master)
-    labels = label_frame(specs, plan, channels)
-    fresh = _manifest(plan, master, channels, sim, len(specs))
-    if existing is not None:
-        _check_resumable(loc, existing, fresh)
-    manifest = fresh if existing is None else existing
-    if overwrite and existing is None and loc.is_dataset():
-        store.remove_dataset(loc)  # only the dataset's own entries
-    if not store.laid_out(loc):
-        store.create(
+    req = _prepare(out, plan, n, seed, workers, scheduler, resume, overwrite, simulator)
+    sim, loc, existing, plan, master = (
+        req.sim,
+        req.loc,
+        req.existing,
+        req.plan,
+        req.seed,
+    )
+    channels, n_workers, estimate = req.channels, req.n_workers, req.estimate
+    client = _connect(scheduler)  # before anything is written
+    try:
+        if progress:
+            print(f"dataset {_name(loc)}: {estimate}", file=sys.stderr, flush=True)
+        specs = draw_runs(plan, master)
+        labels = label_frame(specs, plan, channels)
+        fresh = _manifest(plan, master, channels, sim, len(specs))
+        if existing is not None:
+            _check_resumable(loc, existing, fresh)
+        return _write(
             loc,
-            shape=(len(specs), len(channels), plan.n_samples),
-            block_size=plan.block_size,
-            attributes={
-                "channels": [c.name for c in channels],
-                "units": [c.unit for c in channels],
-                "fs_hz": plan.fs,
-            },
+            fresh if existing is None else existing,
+            plan=plan,
+            specs=specs,
             labels=labels,
-            manifest=manifest,
+            channels=channels,
+            sim=sim,
+            new=existing is None,
+            overwrite=overwrite,
+            run=(
+                (lambda tasks, on_done: run_dask(tasks, client, on_done))
+                if client is not None
+                else (lambda tasks, on_done: run_local(tasks, n_workers, on_done))
+            ),
+            progress=progress,
+            t_start=t_start,
         )
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
+
+
+def _write(
+    loc: store.Location,
+    manifest: dict[str, Any],
+    *,
+    plan: Plan,
+    specs: Sequence[RunSpec],
+    labels: pd.DataFrame,
+    channels: Sequence[Channel],
+    sim: Simulator,
+    new: bool,
+    overwrite: bool,
+    run: Any,
+    progress: bool,
+    t_start: float,
+) -> GenerationReport:
+    """Lay out (or repair) the dataset, run its pending blocks, finalise it."""
+    if overwrite and new and loc.is_dataset():
+        store.remove_dataset(loc)  # only the dataset's own entries
+    layout: dict[str, Any] = {
+        "shape": (len(specs), len(channels), plan.n_samples),
+        "block_size": plan.block_size,
+        "attributes": {
+            "channels": [c.name for c in channels],
+            "units": [c.unit for c in channels],
+            "fs_hz": plan.fs,
+        },
+        "manifest": manifest,
+    }
+    damaged = False
+    if new:
+        store.create(loc, labels=labels, **layout)
+    else:
+        damaged = _repair(loc, layout)
     tasks = _pending_blocks(loc, specs, plan.block_size, manifest, sim, channels)
-    if not tasks and manifest.get("status") == "complete":
+    if not tasks and not damaged and manifest.get("status") == "complete":
         # nothing to do: leave the files as they are
         return _report(loc, manifest, 0, t_start)
     try:
         with _progress(tasks, loc, enabled=progress) as on_done:
-            if scheduler is not None:
-                run_dask(tasks, scheduler, on_done)
-            elif tasks:
-                n_workers = _default_workers() if workers is None else workers
-                run_local(tasks, n_workers, on_done)
+            if tasks:
+                run(tasks, on_done)
     finally:
         manifest, labels = _finalize(loc, manifest, labels)
     return _report(loc, manifest, len(tasks), t_start)
+
+
+CONNECT_TIMEOUT = 5.0
+"""Seconds to wait for a Dask scheduler before giving up [s]."""
+
+
+def _connect(scheduler: Any) -> Any:
+    """Return a ``distributed.Client`` for ``scheduler`` (None for none).
+
+    An address that does not answer within :data:`CONNECT_TIMEOUT` is a
+    one-line :class:`OSError` naming it.
+    """
+    if scheduler is None:
+        return None
+    from distributed import Client
+
+    if isinstance(scheduler, Client):
+        return scheduler
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, ValueError, TypeError) as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise OSError(
+            f"cannot reach the Dask scheduler at {scheduler} within "
+            f"{CONNECT_TIMEOUT:g} s ({why}); is it running, and is the address "
+            "right?"
+        ) from None
+
+
+def _name(loc: store.Location) -> str:
+    return os.path.basename(loc.root.rstrip("/"))
+
+
+def _check_budget(
+    loc: store.Location,
+    plan: Plan,
+    n_channels: int,
+    sim: Simulator,
+    *,
+    n_workers: int | None,
+) -> str:
+    """Refuse a dataset that cannot fit; return a one-line estimate of its cost.
+
+    Lower bounds (:mod:`synth.budget`): the driver holds every record's
+    specification and label row; a worker a block's signals and, with the
+    physics, the integrator states of one run; the disk the signals
+    (float32, compressed at best to half; local directories only); the time
+    is drawing the records plus, with the physics, integrating them
+    (``n_workers`` None: a Dask cluster of unknown size, no time limit).
+    """
+    n = plan.n_records
+    physics = isinstance(sim, PhysicsSimulator)
+    steps = budget.integrator_steps(plan.duration, plan.fs) if physics else 0.0
+    block = plan.block_size * n_channels * plan.n_samples * 4.0
+    per_worker = block + (plan.n_samples * budget.BYTES_PER_SAMPLE if physics else 0)
+    n_blocks = math.ceil(n / plan.block_size)
+    local = n_workers if n_workers is not None else 0
+    memory = n * budget.BYTES_PER_RECORD + min(local, n_blocks) * per_worker
+    disk = 0.5 * n * n_channels * plan.n_samples * 4.0
+    draw = n * budget.SECONDS_PER_RECORD
+    cpu = n * steps / budget.STEPS_PER_SECOND
+    wall = draw + (cpu / n_workers if n_workers else 0.0)
+    what = (
+        f"{n} runs of {plan.duration:g} s at {plan.fs:g} Hz"
+        if n_workers is None or n_workers == 1
+        else f"{n} runs of {plan.duration:g} s at {plan.fs:g} Hz on {n_workers} workers"
+    )
+    budget.check_fits(
+        what,
+        memory=memory,
+        seconds=wall,
+        disk=disk,
+        disk_path=loc.root if loc.local else None,
+        hint="fewer runs (--n, n_runs) or shorter ones (duration_s)",
+    )
+    where = f" on {n_workers} workers" if n_workers else " of drawing, then the cluster"
+    return (
+        f"{n} runs of {plan.duration:g} s in {n_blocks} blocks; estimated at least "
+        f"{budget.format_seconds(wall)}{where}, {budget.format_bytes(disk)} on disk"
+    )
 
 
 def _existing_manifest(
@@ -389,7 +607,7 @@ def _existing_manifest(
             raise ValueError(f"nothing to resume at {loc.url}: it holds no dataset")
         if not loc.is_dataset():
             raise ValueError(f"cannot resume {loc.url}: it is not a gearspall dataset")
-        return loc.read_json(store.MANIFEST)
+        return store.read_manifest(loc, fallback=True)
     if not loc.is_empty():
         if not loc.is_dataset():
             raise ValueError(
@@ -402,6 +620,36 @@ def _existing_manifest(
                 "complete it or --overwrite to replace it"
             )
     return None
+
+
+def _repair(loc: store.Location, layout: dict[str, Any]) -> bool:
+    """Make a dataset to resume whole again; return whether anything was damaged.
+
+    Verifies it fully (:func:`~synth.dataset.verify.verify_dataset`); a block
+    whose chunk or record is missing or fails its checksum loses both, so it
+    is simulated again; a missing signal array is created afresh (every block
+    is then redone). Labels and manifest are rewritten by :func:`_finalize`.
+    """
+    check = verify_dataset(loc.url)
+    if check.ok:
+        return False
+    warnings.warn(
+        f"{loc.url}: repairing {len(check.problems)} damaged "
+        f"file{'s' if len(check.problems) > 1 else ''} "
+        f"({', '.join(p.path for p in check.problems[:3])}"
+        f"{', ...' if len(check.problems) > 3 else ''})",
+        UserWarning,
+        stacklevel=3,
+    )
+    if check.signals_missing:
+        loc.remove(store.SIGNALS)
+        loc.remove(store.BLOCKS)
+        store.create_signals(loc, **layout)
+        return True
+    for b in check.damaged_blocks:
+        loc.remove(store.BLOCKS, f"{b:06d}.json")
+        loc.remove(store.chunk_path(b))
+    return True
 
 
 def _resolve_plan(
