@@ -180,7 +180,9 @@ def run(args: argparse.Namespace) -> int:
 
     # fail before a long analysis, not after it
     if not 0.0 < args.alpha < 1.0:  # nan fails too
-        raise ValueError(f"--alpha must be a false-alarm rate in (0, 1), got {args.alpha}")
+        raise ValueError(
+            f"--alpha must be a false-alarm rate in (0, 1), got {args.alpha}"
+        )
     _check_output_dir(args.json, "--json")
     _check_output_dir(args.plot, "--plot")
     model = None
