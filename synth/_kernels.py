@@ -13,7 +13,8 @@ against: :func:`rhs` and :func:`rk4_run` against
 :func:`fir_decimate` against ``scipy.signal.resample_poly``; :func:`wm_uniform`,
 :func:`wm_taylor_table` / :func:`taylor_eval` and :func:`contact_backlash_nodes`
 against the direct sums of :mod:`synth.excitation`; :func:`mean_abs_deviation`
-against ``roughness_normaliser_direct``.
+against ``roughness_normaliser_direct``; :func:`sensor_filter` against
+``scipy.signal.sosfilt`` and ``sosfiltfilt``.
 
 State (12,) in vibration coordinates about the prescribed mean rotation::
 
@@ -58,10 +59,14 @@ __all__ = [
     "contact_backlash_nodes",
     "fir_decimate",
     "mean_abs_deviation",
+    "prescribed_angle",
     "prescribed_uniform",
     "rhs",
+    "rk4_channels",
+    "rk4_decimate",
     "rk4_run",
     "rotations",
+    "sensor_filter",
     "taylor_eval",
     "wm_taylor_table",
     "wm_uniform",
@@ -399,6 +404,170 @@ def _finite_state(q: tuple, v: tuple, limit: float) -> bool:  # type: ignore[typ
     return ok
 
 
+@njit(cache=True, inline="always")
+def _start(
+    y0: NDArray[np.float64], t0: float, h: float, par: NDArray[np.float64], c: tuple
+) -> tuple:  # type: ignore[type-arg]
+    """State tuples, fluctuation rotation and prescribed rotation at the first node.
+
+    Returns ``q, v, rot, sn, cn, p1``: ``rot = (fluct, pf, rc, rs)`` holds the
+    rotation by half a step of the fluctuation phase P_PF t, ``sn, cn`` its sine
+    and cosine at the current node (unused at constant speed and for ramps).
+    """
+    q = (y0[0], y0[1], y0[2], y0[3], y0[4], y0[5])
+    v = (y0[6], y0[7], y0[8], y0[9], y0[10], y0[11])
+    half = 0.5 * h
+    pf = par[P_PF]
+    fluct = par[P_PROF] == 2.0
+    rc = math.cos(pf * half)
+    rs = math.sin(pf * half)
+    sn = math.sin(pf * t0)
+    cn = math.cos(pf * t0)
+    return q, v, (fluct, pf, rc, rs), sn, cn, _prescribed_sc(t0, sn, cn, c)
+
+
+@njit(cache=True, inline="always")
+def _half_step_backlash(btab: NDArray[np.float64], n: int, n_steps: int) -> tuple:  # type: ignore[type-arg]
+    """Backlash at node n, the half step after it and the next node (``btab``)."""
+    if btab.shape[0] == 1:
+        bc = btab[0]
+        return bc, bc, bc
+    return (
+        btab[2 * n],
+        btab[min(2 * n + 1, 2 * n_steps)],
+        btab[min(2 * n + 2, 2 * n_steps)],
+    )
+
+
+@njit(cache=True, inline="always")
+def _advance(
+    n: int,
+    t0: float,
+    h: float,
+    q: tuple,  # type: ignore[type-arg]
+    v: tuple,  # type: ignore[type-arg]
+    a1: tuple,  # type: ignore[type-arg]
+    b2: float,
+    b4: float,
+    rot: tuple,  # type: ignore[type-arg]
+    sn: float,
+    cn: float,
+    c: tuple,  # type: ignore[type-arg]
+    ptab: NDArray[np.float64],
+    gtab: NDArray[np.float64],
+) -> tuple:  # type: ignore[type-arg]
+    """One classical RK4 step from node n (stage 1 ``a1`` given): new q, v, p1, sn, cn.
+
+    The prescribed rotation is evaluated once per distinct time: the half step
+    (stages 2 and 3) and the next node (stage 4, then stage 1 of the next step);
+    the fluctuation's sine and cosine advance by rotation, re-anchored on exact
+    values every 128 steps.
+    """
+    half = 0.5 * h
+    h6 = h / 6.0
+    t = t0 + n * h
+    t1 = t0 + (n + 1) * h
+    fluct, pf, rc, rs = rot
+    if fluct:
+        sh = sn * rc + cn * rs
+        ch = cn * rc - sn * rs
+        if (n + 1) % 128 == 0:
+            sn = math.sin(pf * t1)
+            cn = math.cos(pf * t1)
+        else:
+            sn = sh * rc + ch * rs
+            cn = ch * rc - sh * rs
+        p2 = _prescribed_sc(t + half, sh, ch, c)
+        p1 = _prescribed_sc(t1, sn, cn, c)
+    else:
+        p2 = _prescribed_sc(t + half, 0.0, 1.0, c)
+        p1 = _prescribed_sc(t1, 0.0, 1.0, c)
+    q2 = _axpy(q, half, v)
+    v2 = _axpy(v, half, a1)
+    a2 = _rhs_p(p2, q2, v2, b2, c, ptab, gtab)[0]
+    q3 = _axpy(q, half, v2)
+    v3 = _axpy(v, half, a2)
+    a3 = _rhs_p(p2, q3, v3, b2, c, ptab, gtab)[0]
+    q4 = _axpy(q, h, v3)
+    v4 = _axpy(v, h, a3)
+    a4 = _rhs_p(p1, q4, v4, b4, c, ptab, gtab)[0]
+    return (
+        _rk4_sum(q, h6, v, v2, v3, v4),
+        _rk4_sum(v, h6, a1, a2, a3, a4),
+        p1,
+        sn,
+        cn,
+    )
+
+
+@njit(cache=True, inline="always")
+def _write_row(
+    row: NDArray[np.float64],
+    q: tuple,  # type: ignore[type-arg]
+    v: tuple,  # type: ignore[type-arg]
+    a1: tuple,  # type: ignore[type-arg]
+    fd: float,
+    ff: float,
+    delta: float,
+    k: float,
+    b: float,
+    td: float,
+) -> None:
+    """Write one node's :data:`CHANNELS` into ``row`` (24,)."""
+    for j in range(6):
+        row[j] = q[j]
+        row[6 + j] = v[j]
+        row[12 + j] = a1[j]
+    row[18] = fd
+    row[19] = ff
+    row[20] = delta
+    row[21] = k
+    row[22] = b
+    row[23] = td
+
+
+@njit(cache=True, inline="always")
+def _channel(
+    j: int,
+    q: tuple,  # type: ignore[type-arg]
+    v: tuple,  # type: ignore[type-arg]
+    a1: tuple,  # type: ignore[type-arg]
+    fd: float,
+    ff: float,
+    delta: float,
+    k: float,
+    b: float,
+    td: float,
+) -> float:
+    """Channel ``j`` of :data:`CHANNELS` at one node."""
+    if j < 6:
+        return q[j]
+    if j < 12:
+        return v[j - 6]
+    if j < 18:
+        return a1[j - 12]
+    if j == 18:
+        return fd
+    if j == 19:
+        return ff
+    if j == 20:
+        return delta
+    if j == 21:
+        return k
+    if j == 22:
+        return b
+    return td
+
+
+@njit(cache=True, inline="always")
+def _state_array(q: tuple, v: tuple) -> NDArray[np.float64]:  # type: ignore[type-arg]
+    y = np.empty(N_STATE)
+    for j in range(6):
+        y[j] = q[j]
+        y[6 + j] = v[j]
+    return y
+
+
 @njit(cache=True)
 def rk4_run(
     y0: NDArray[np.float64],
@@ -415,10 +584,11 @@ def rk4_run(
     """Integrate ``n_steps`` classical RK4 steps of :func:`rhs` from ``(t0, y0)``.
 
     The state, the stages and the parameters live in registers (scalar tuples);
-    per step: four inlined right-hand sides, one output row, one finiteness test.
-    It is one function of over 80 lines on purpose: the whole step loop is one
-    numba body, so those tuples never leave registers, and its helpers are
-    inlined into it (``inline="always"``).
+    per step: four inlined right-hand sides (:func:`_advance`), one output row,
+    one finiteness test. The whole step loop is one numba body, its helpers
+    inlined (``inline="always"``), so those tuples never leave registers.
+    :func:`rk4_decimate` and :func:`rk4_channels` are the same loop with another
+    output.
 
     Parameters
     ----------
@@ -448,86 +618,183 @@ def rk4_run(
         Final state.
     """
     c = _consts(par)
-    q = (y0[0], y0[1], y0[2], y0[3], y0[4], y0[5])
-    v = (y0[6], y0[7], y0[8], y0[9], y0[10], y0[11])
-    const_b = btab.shape[0] == 1
-    bc = btab[0]
+    q, v, rot, sn, cn, p1 = _start(y0, t0, h, par, c)
     limit = par[P_LIMIT]
-    half = 0.5 * h
-    h6 = h / 6.0
     status = STATUS_OK
     last = n_steps
-    # sin, cos of the fluctuation phase P_PF t at the nodes and half steps, by
-    # rotation (re-anchored on exact values every 128 steps); unused otherwise
-    pf = par[P_PF]
-    fluct = par[P_PROF] == 2.0
-    rc = math.cos(pf * half)
-    rs = math.sin(pf * half)
-    sn = math.sin(pf * t0)
-    cn = math.cos(pf * t0)
-    p1 = _prescribed_sc(t0, sn, cn, c)
     for n in range(n_steps + 1):
-        t = t0 + n * h
-        if const_b:
-            b1 = bc
-            b2 = bc
-            b4 = bc
-        else:
-            b1 = btab[2 * n]
-            b2 = btab[min(2 * n + 1, 2 * n_steps)]
-            b4 = btab[min(2 * n + 2, 2 * n_steps)]
+        b1, b2, b4 = _half_step_backlash(btab, n, n_steps)
         a1, fd, ff, delta, k, td = _rhs_p(p1, q, v, b1, c, ptab, gtab)
         if n >= record_from:
-            row = out[n - record_from]
-            for j in range(6):
-                row[j] = q[j]
-                row[6 + j] = v[j]
-                row[12 + j] = a1[j]
-            row[18] = fd
-            row[19] = ff
-            row[20] = delta
-            row[21] = k
-            row[22] = b1
-            row[23] = td
+            _write_row(out[n - record_from], q, v, a1, fd, ff, delta, k, b1, td)
         if n == n_steps:
             break
-        # the prescribed rotation once per distinct time: the half step (stages 2
-        # and 3) and the next node (stage 4, then stage 1 of the next step)
-        t1 = t0 + (n + 1) * h
-        if fluct:
-            sh = sn * rc + cn * rs
-            ch = cn * rc - sn * rs
-            if (n + 1) % 128 == 0:
-                sn = math.sin(pf * t1)
-                cn = math.cos(pf * t1)
-            else:
-                sn = sh * rc + ch * rs
-                cn = ch * rc - sh * rs
-            p2 = _prescribed_sc(t + half, sh, ch, c)
-            p1 = _prescribed_sc(t1, sn, cn, c)
-        else:
-            p2 = _prescribed_sc(t + half, 0.0, 1.0, c)
-            p1 = _prescribed_sc(t1, 0.0, 1.0, c)
-        q2 = _axpy(q, half, v)
-        v2 = _axpy(v, half, a1)
-        a2 = _rhs_p(p2, q2, v2, b2, c, ptab, gtab)[0]
-        q3 = _axpy(q, half, v2)
-        v3 = _axpy(v, half, a2)
-        a3 = _rhs_p(p2, q3, v3, b2, c, ptab, gtab)[0]
-        q4 = _axpy(q, h, v3)
-        v4 = _axpy(v, h, a3)
-        a4 = _rhs_p(p1, q4, v4, b4, c, ptab, gtab)[0]
-        q = _rk4_sum(q, h6, v, v2, v3, v4)
-        v = _rk4_sum(v, h6, a1, a2, a3, a4)
+        q, v, p1, sn, cn = _advance(
+            n, t0, h, q, v, a1, b2, b4, rot, sn, cn, c, ptab, gtab
+        )
         if not _finite_state(q, v, limit):
             status = STATUS_DIVERGED
             last = n + 1
             break
-    y = np.empty(N_STATE)
-    for j in range(6):
-        y[j] = q[j]
-        y[6 + j] = v[j]
-    return status, last, y
+    return status, last, _state_array(q, v)
+
+
+@njit(cache=True)
+def _fir_row(
+    row: NDArray[np.float64],
+    ring: NDArray[np.float64],
+    mask: int,
+    centre: int,
+    taps: NDArray[np.float64],
+) -> None:
+    """``row += Σ_i taps[i] ring[(centre - i) & mask]``, in the order of i.
+
+    Eight taps per pass over the channels (one load and store of ``row`` per
+    eight products instead of per product), the sum still accumulated in the
+    order i = 0, 1, ... as in :func:`fir_decimate`, so the result is the same bit
+    for bit.
+    """
+    n_taps = taps.shape[0]
+    n_ch = row.shape[0]
+    i = 0
+    while i + 7 < n_taps:
+        s0 = ring[(centre - i) & mask]
+        s1 = ring[(centre - i - 1) & mask]
+        s2 = ring[(centre - i - 2) & mask]
+        s3 = ring[(centre - i - 3) & mask]
+        s4 = ring[(centre - i - 4) & mask]
+        s5 = ring[(centre - i - 5) & mask]
+        s6 = ring[(centre - i - 6) & mask]
+        s7 = ring[(centre - i - 7) & mask]
+        h0, h1, h2, h3 = taps[i], taps[i + 1], taps[i + 2], taps[i + 3]
+        h4, h5, h6, h7 = taps[i + 4], taps[i + 5], taps[i + 6], taps[i + 7]
+        for j in range(n_ch):
+            a = (((row[j] + h0 * s0[j]) + h1 * s1[j]) + h2 * s2[j]) + h3 * s3[j]
+            row[j] = (((a + h4 * s4[j]) + h5 * s5[j]) + h6 * s6[j]) + h7 * s7[j]
+        i += 8
+    while i < n_taps:
+        hi = taps[i]
+        src = ring[(centre - i) & mask]
+        for j in range(n_ch):
+            row[j] += hi * src[j]
+        i += 1
+
+
+@njit(cache=True)
+def rk4_decimate(
+    y0: NDArray[np.float64],
+    t0: float,
+    h: float,
+    n_steps: int,
+    par: NDArray[np.float64],
+    ptab: NDArray[np.float64],
+    gtab: NDArray[np.float64],
+    btab: NDArray[np.float64],
+    record_from: int,
+    taps: NDArray[np.float64],
+    q_dec: int,
+    first: int,
+    n_out: int,
+) -> tuple[int, int, NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`rk4_run` with :func:`fir_decimate` fused into its output.
+
+    The recorded nodes go into a ring buffer of the FIR's length (in cache)
+    instead of a record of every node; each output row is filtered as soon as
+    its window is complete, with the products and sums of :func:`fir_decimate`
+    in the same order, so ``y`` equals ``fir_decimate(out, taps, q_dec, first,
+    n_out)`` of :func:`rk4_run`'s ``out`` bit for bit. Needs ``first * q_dec >=
+    L`` (L = (len(taps) - 1) / 2) and the last window inside the record.
+
+    Returns
+    -------
+    status, step, y_final
+        As :func:`rk4_run`.
+    out : ndarray, shape (n_out, len(CHANNELS))
+        The decimated record.
+    """
+    n_ch = len(CHANNELS)
+    n_taps = taps.shape[0]
+    half_len = (n_taps - 1) // 2
+    size = 1
+    while size < n_taps:
+        size *= 2
+    mask = size - 1
+    ring = np.empty((size, n_ch))
+    y = np.zeros((n_out, n_ch))
+    m = 0
+    centre = first * q_dec + half_len
+    c = _consts(par)
+    q, v, rot, sn, cn, p1 = _start(y0, t0, h, par, c)
+    limit = par[P_LIMIT]
+    status = STATUS_OK
+    last = n_steps
+    for n in range(n_steps + 1):
+        b1, b2, b4 = _half_step_backlash(btab, n, n_steps)
+        a1, fd, ff, delta, k, td = _rhs_p(p1, q, v, b1, c, ptab, gtab)
+        r = n - record_from
+        if r >= 0 and m < n_out:
+            _write_row(ring[r & mask], q, v, a1, fd, ff, delta, k, b1, td)
+            if r == centre:
+                _fir_row(y[m], ring, mask, centre, taps)
+                m += 1
+                centre += q_dec
+        if n == n_steps:
+            break
+        q, v, p1, sn, cn = _advance(
+            n, t0, h, q, v, a1, b2, b4, rot, sn, cn, c, ptab, gtab
+        )
+        if not _finite_state(q, v, limit):
+            status = STATUS_DIVERGED
+            last = n + 1
+            break
+    return status, last, _state_array(q, v), y
+
+
+@njit(cache=True)
+def rk4_channels(
+    y0: NDArray[np.float64],
+    t0: float,
+    h: float,
+    n_steps: int,
+    par: NDArray[np.float64],
+    ptab: NDArray[np.float64],
+    gtab: NDArray[np.float64],
+    btab: NDArray[np.float64],
+    out: NDArray[np.float64],
+    record_from: int,
+    columns: NDArray[np.int64],
+) -> tuple[int, int, NDArray[np.float64]]:
+    """:func:`rk4_run` recording only some channels, channels first.
+
+    ``out`` has shape (len(columns), n_rec) with n_rec <= n_steps + 1 -
+    record_from; row j holds channel ``CHANNELS[columns[j]]`` at the nodes
+    ``record_from ... record_from + n_rec - 1`` (the same values as the column
+    of :func:`rk4_run`'s record).
+    """
+    n_col = columns.shape[0]
+    n_rec = out.shape[1]
+    c = _consts(par)
+    q, v, rot, sn, cn, p1 = _start(y0, t0, h, par, c)
+    limit = par[P_LIMIT]
+    status = STATUS_OK
+    last = n_steps
+    for n in range(n_steps + 1):
+        b1, b2, b4 = _half_step_backlash(btab, n, n_steps)
+        a1, fd, ff, delta, k, td = _rhs_p(p1, q, v, b1, c, ptab, gtab)
+        r = n - record_from
+        if r >= 0 and r < n_rec:
+            for j in range(n_col):
+                out[j, r] = _channel(columns[j], q, v, a1, fd, ff, delta, k, b1, td)
+        if n == n_steps:
+            break
+        q, v, p1, sn, cn = _advance(
+            n, t0, h, q, v, a1, b2, b4, rot, sn, cn, c, ptab, gtab
+        )
+        if not _finite_state(q, v, limit):
+            status = STATUS_DIVERGED
+            last = n + 1
+            break
+    return status, last, _state_array(q, v)
 
 
 @njit(cache=True)
@@ -725,6 +992,47 @@ def prescribed_uniform(
 
 
 @njit(cache=True)
+def prescribed_angle(
+    par: NDArray[np.float64], t0: float, dt: float, n: int
+) -> NDArray[np.float64]:
+    """Return the angle row of :func:`prescribed_uniform` alone, bit for bit.
+
+    What the backlash tables and the pinion angle of a record need, without the
+    speed and acceleration rows.
+
+    Returns
+    -------
+    angle : ndarray, shape (n,)
+        Prescribed pinion angle at t0 + j dt [rad].
+    """
+    out = np.empty(n)
+    w0, prof, pa, pf = par[P_W0], par[P_PROF], par[P_PA], par[P_PF]
+    if prof == 0.0:
+        for j in range(n):
+            out[j] = w0 * (t0 + j * dt)
+    elif prof == 1.0:
+        for j in range(n):
+            t = t0 + j * dt
+            if t <= 0.0:
+                out[j] = w0 * t
+            else:
+                out[j] = w0 * t + 0.5 * pa * t * t
+    else:
+        rc = math.cos(pf * dt)
+        rs = math.sin(pf * dt)
+        s = 0.0
+        co = 1.0
+        for j in range(n):
+            t = t0 + j * dt
+            if j % 256 == 0:
+                s = math.sin(pf * t)
+                co = math.cos(pf * t)
+            out[j] = w0 * t + w0 * pa * (1.0 - co) / pf
+            s, co = s * rc + co * rs, co * rc - s * rs
+    return out
+
+
+@njit(cache=True)
 def wm_taylor_table(
     b0: float,
     amps: NDArray[np.float64],
@@ -824,6 +1132,144 @@ def rotations(
         res[5, j] = ratio * alpha + row[13]
         res[6, j] = rbp * row[0] - rbg * row[1]
     return res
+
+
+@njit(cache=True)
+def _biquad_pass(
+    sec: NDArray[np.float64],
+    x: NDArray[np.float64],
+    z: NDArray[np.float64],
+    lo: int,
+    hi: int,
+    reverse: bool,
+) -> None:
+    """One second-order section over ``x[:, lo:hi]`` in place, state ``z`` (n_ch, 2).
+
+    The transposed direct form II of ``scipy.signal.sosfilt`` (its operations in
+    its order, so the same values bit for bit); backwards from ``hi - 1`` when
+    ``reverse`` (= ``sosfilt`` of the reversed signal). Four channels are
+    filtered together, their recursions interleaved in registers.
+    """
+    b0, b1, b2, a1, a2 = sec[0], sec[1], sec[2], sec[4], sec[5]
+    n = hi - lo
+    if x.shape[0] == 4:
+        u0, u1, v0, v1 = z[0, 0], z[0, 1], z[1, 0], z[1, 1]
+        w0, w1, r0, r1 = z[2, 0], z[2, 1], z[3, 0], z[3, 1]
+        for kk in range(n):
+            k = hi - 1 - kk if reverse else lo + kk
+            xa, xb, xc, xd = x[0, k], x[1, k], x[2, k], x[3, k]
+            ya = b0 * xa + u0
+            yb = b0 * xb + v0
+            yc = b0 * xc + w0
+            yd = b0 * xd + r0
+            u0 = b1 * xa - a1 * ya + u1
+            v0 = b1 * xb - a1 * yb + v1
+            w0 = b1 * xc - a1 * yc + w1
+            r0 = b1 * xd - a1 * yd + r1
+            u1 = b2 * xa - a2 * ya
+            v1 = b2 * xb - a2 * yb
+            w1 = b2 * xc - a2 * yc
+            r1 = b2 * xd - a2 * yd
+            x[0, k], x[1, k], x[2, k], x[3, k] = ya, yb, yc, yd
+        z[0, 0], z[0, 1], z[1, 0], z[1, 1] = u0, u1, v0, v1
+        z[2, 0], z[2, 1], z[3, 0], z[3, 1] = w0, w1, r0, r1
+        return
+    for i in range(x.shape[0]):
+        s0, s1 = z[i, 0], z[i, 1]
+        for kk in range(n):
+            k = hi - 1 - kk if reverse else lo + kk
+            xn = x[i, k]
+            y = b0 * xn + s0
+            s0 = b1 * xn - a1 * y + s1
+            s1 = b2 * xn - a2 * y
+            x[i, k] = y
+        z[i, 0], z[i, 1] = s0, s1
+
+
+@njit(cache=True)
+def _sos_pass(
+    sos: NDArray[np.float64],
+    x: NDArray[np.float64],
+    z: NDArray[np.float64],
+    lo: int,
+    hi: int,
+    reverse: bool,
+) -> None:
+    """Apply ``scipy.signal.sosfilt`` to ``x[:, lo:hi]`` in place, state ``z``.
+
+    ``z`` has shape (n_ch, n_sec, 2).
+
+    Section after section over the whole span: each section sees the same
+    input sequence as in ``sosfilt``'s sample-by-sample cascade, so the result
+    is the same bit for bit.
+    """
+    for s in range(sos.shape[0]):
+        zs = np.ascontiguousarray(z[:, s, :])
+        _biquad_pass(sos[s], x, zs, lo, hi, reverse)
+        z[:, s, :] = zs
+
+
+@njit(cache=True)
+def sensor_filter(
+    x: NDArray[np.float64],
+    path: NDArray[np.float64],
+    aa: NDArray[np.float64],
+    aa_zi: NDArray[np.float64],
+    edge: int,
+) -> NDArray[np.float64]:
+    """Apply the sensor's filters at the input rate: transfer path, then zero phase.
+
+    ``scipy.signal.sosfiltfilt(aa, scipy.signal.sosfilt(path, x, axis=-1),
+    axis=-1)`` (odd extension of ``edge`` samples at both ends, initial states
+    ``aa_zi`` = ``sosfilt_zi(aa)`` scaled by the first sample of each pass)
+    with the same operations in the same order, so the same values bit for bit;
+    the channels are filtered together (their recursions interleave) and the
+    extension is built in place.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n_ch, n)
+        Signals at the input rate.
+    path : ndarray, shape (n_path, 6)
+        Transfer-path sections (zero initial state).
+    aa, aa_zi : ndarray, shapes (n_sec, 6), (n_sec, 2)
+        Anti-alias sections and ``sosfilt_zi`` of them.
+    edge : int
+        Odd-extension length (``sosfiltfilt``'s default ``padlen``), < n.
+
+    Returns
+    -------
+    ext : ndarray, shape (n_ch, n + 2 edge)
+        The filtered signals are ``ext[:, edge:edge + n]`` (the rest is the
+        extension).
+    """
+    n_ch, n = x.shape
+    ext = np.empty((n_ch, n + 2 * edge))
+    for i in range(n_ch):
+        for k in range(n):
+            ext[i, edge + k] = x[i, k]
+    z = np.zeros((n_ch, path.shape[0], 2))
+    _sos_pass(path, ext, z, edge, edge + n, False)
+    for i in range(n_ch):
+        left = 2 * ext[i, edge]
+        right = 2 * ext[i, edge + n - 1]
+        for k in range(edge):
+            ext[i, k] = left - ext[i, 2 * edge - k]
+            ext[i, edge + n + k] = right - ext[i, edge + n - 2 - k]
+    n_sec = aa.shape[0]
+    z = np.empty((n_ch, n_sec, 2))
+    for i in range(n_ch):
+        for s in range(n_sec):
+            z[i, s, 0] = aa_zi[s, 0] * ext[i, 0]
+            z[i, s, 1] = aa_zi[s, 1] * ext[i, 0]
+    _sos_pass(aa, ext, z, 0, n + 2 * edge, False)
+    last = n + 2 * edge - 1
+    for i in range(n_ch):
+        for s in range(n_sec):
+            z[i, s, 0] = aa_zi[s, 0] * ext[i, last]
+            z[i, s, 1] = aa_zi[s, 1] * ext[i, last]
+    _sos_pass(aa, ext, z, 0, n + 2 * edge, True)
+    return ext
 
 
 @njit(cache=True, fastmath=True)

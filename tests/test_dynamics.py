@@ -684,3 +684,47 @@ def test_load_on_the_gear_and_the_teeth_capacity():
         Load(gear_torque=300.0).input_torque(w)
     with pytest.raises(ValueError, match="torque or gear_torque, not both"):
         Load(torque=10.0, gear_torque=300.0)
+
+
+@pytest.mark.parametrize(
+    "profile",
+    [
+        SpeedProfile(),
+        SpeedProfile(kind="ramp", end_rpm=1300.0),
+        SpeedProfile(kind="fluctuation", fluctuation=0.05, fluctuation_hz=2.0),
+    ],
+    ids=lambda p: p.kind,
+)
+def test_simulate_channels_are_the_response_channels_bit_for_bit(profile):
+    from synth.dynamics import simulate_channels
+
+    kw = dict(speed_rpm=1200.0, duration=0.05, fs=10_000.0, profile=profile)
+    r = simulate(PAIR, Spall.paper(), resample=False, **kw)
+    names = ("ax_p", "theta_p", "mesh_force", "y_g")
+    x, rate = simulate_channels(PAIR, Spall.paper(), channels=names, **kw)
+    assert rate == r.fs
+    for row, name in zip(x, names, strict=True):
+        assert np.array_equal(row, getattr(r, name)), name
+    with pytest.raises(ValueError, match="unknown channel"):
+        simulate_channels(PAIR, channels=("u_p",), **kw)
+
+
+def test_resampled_response_is_the_fir_of_the_full_record_bit_for_bit():
+    # simulate's fused decimation = the record of every step through fir_decimate
+    from synth import _kernels as K
+    from synth.dynamics import DECIMATION_MARGIN, decimation_taps
+
+    fs, duration = 10_000.0, 0.03
+    r = simulate(PAIR, Spall.paper(), speed_rpm=600, duration=duration, fs=fs)
+    m = build_model(
+        PAIR, Spall.paper(), speed_rpm=600, duration=duration, fs=fs,
+        margin=DECIMATION_MARGIN / fs,
+    )  # fmt: skip
+    q = m.decimation
+    n_margin = DECIMATION_MARGIN * q
+    full = run_model(m, record_from=round(-m.t0 / m.step) - n_margin)
+    dec = K.fir_decimate(
+        full, decimation_taps(q).copy(), q, DECIMATION_MARGIN, round(duration * fs)
+    )
+    assert np.array_equal(r.ay_p, dec[:, K.CHANNELS.index("ay_p")])
+    assert np.array_equal(r.mesh_force, dec[:, K.CHANNELS.index("mesh_force")])

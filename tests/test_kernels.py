@@ -337,3 +337,53 @@ def test_fir_decimate_equals_resample_poly():
         first, n_out = 32, (4000 - 2 * 32 * q) // q
         y = K.fir_decimate(x, taps, q, first, n_out)
         assert_allclose(y, ref[first : first + n_out], rtol=0, atol=1e-13)
+
+
+@pytest.mark.filterwarnings("ignore:Xu's friction fit extrapolates")
+@pytest.mark.parametrize("profile", PROFILES, ids=lambda p: p.kind)
+def test_fused_kernels_equal_the_full_record_bit_for_bit(profile):
+    # rk4_decimate = fir_decimate of rk4_run's record, rk4_channels = its columns:
+    # the same numbers, not just close ones (the golden tier relies on it)
+    from synth.dynamics import decimation_taps
+
+    m = build_model(
+        PAIR,
+        Spall.paper(),
+        speed_rpm=900,
+        duration=0.06,
+        fs=10_000,
+        margin=64 / 10_000,
+        profile=profile,
+        errors=ManufacturingErrors.random(np.random.default_rng(4), PAIR),
+    )
+    rec_from = 120
+    full = run_model(m, record_from=rec_from)
+    q = m.decimation
+    taps = decimation_taps(q)
+    half = (taps.size - 1) // 2
+    first = -(-half // q)
+    n_out = (full.shape[0] - 1 - half) // q - first + 1
+    ref = K.fir_decimate(full, taps.copy(), q, first, n_out)
+    status, _, y_end, dec = K.rk4_decimate(
+        m.y0, m.t0, m.step, m.n_steps, m.par, m.ptab, m.gtab, m.btab,
+        rec_from, taps, q, first, n_out,
+    )  # fmt: skip
+    assert status == K.STATUS_OK
+    assert np.array_equal(dec, ref)
+    assert np.all(np.isfinite(y_end))
+    cols = np.array([14, 16, 15, 17, 0, 21], dtype=np.int64)
+    few = np.empty((cols.size, full.shape[0] - 3))
+    status, _, _ = K.rk4_channels(
+        m.y0, m.t0, m.step, m.n_steps, m.par, m.ptab, m.gtab, m.btab,
+        few, rec_from, cols,
+    )  # fmt: skip
+    assert status == K.STATUS_OK
+    assert np.array_equal(few, full[: few.shape[1], cols].T)
+
+
+@pytest.mark.parametrize("profile", PROFILES, ids=lambda p: p.kind)
+def test_prescribed_angle_is_the_angle_row_of_prescribed_uniform(profile):
+    m = build_model(PAIR, speed_rpm=600, duration=0.3, fs=10_000, profile=profile)
+    n = 2 * m.n_steps + 1
+    full = K.prescribed_uniform(m.par, m.t0, 0.5 * m.step, n)
+    assert np.array_equal(K.prescribed_angle(m.par, m.t0, 0.5 * m.step, n), full[0])

@@ -42,9 +42,10 @@ module                 owns
 ``tables``             friction, transmission-error and backlash tables of one run
 ``linear``             linearised matrices, natural frequencies, Ω ↔ rpm
 ``model``              :class:`DynamicModel` (and its Python right-hand side),
-                       :func:`run_model`
+                       :func:`run_model` (and its decimated / few-channel forms)
 ``build``              :func:`build_model`: parameters → :class:`DynamicModel`
-``simulate``           :func:`simulate`: build, integrate, decimate → :class:`Response`
+``simulate``           :func:`simulate`: build, integrate, decimate → :class:`Response`;
+                       :func:`simulate_channels`: a few channels, no Response
 ``response``           :class:`Response` and the recording CSV
 =====================  ==============================================================
 
@@ -83,14 +84,18 @@ from synth.dynamics.model import (
     IntegrationError,
     prescribed_rotation,
     run_model,
+    run_model_channels,
+    run_model_decimated,
 )
 from synth.dynamics.response import CSV_COLUMNS, Response
 from synth.dynamics.simulate import (
     DECIMATION_MARGIN,
     DECIMATION_PASSBAND,
     DECIMATION_STOPBAND_DB,
+    SIMULATED_CHANNELS,
     decimation_taps,
     simulate,
+    simulate_channels,
 )
 from synth.excitation import Backlash, Friction, ManufacturingErrors, TransmissionError
 from synth.stiffness import rectangular_stiffness
@@ -103,6 +108,7 @@ __all__ = [
     "DECIMATION_PASSBAND",
     "DECIMATION_STOPBAND_DB",
     "RECORDS",
+    "SIMULATED_CHANNELS",
     "Backlash",
     "Conditions",
     "DynamicModel",
@@ -126,5 +132,8 @@ __all__ = [
     "rectangular_stiffness",
     "rpm_from_omega",
     "run_model",
+    "run_model_channels",
+    "run_model_decimated",
     "simulate",
+    "simulate_channels",
 ]

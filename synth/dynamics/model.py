@@ -30,7 +30,14 @@ from synth.excitation import (
 )
 from synth.params import GearPair, Spall
 
-__all__ = ["DynamicModel", "IntegrationError", "prescribed_rotation", "run_model"]
+__all__ = [
+    "DynamicModel",
+    "IntegrationError",
+    "prescribed_rotation",
+    "run_model",
+    "run_model_channels",
+    "run_model_decimated",
+]
 
 
 class IntegrationError(ValueError):
@@ -241,6 +248,38 @@ class DynamicModel:
         )
 
 
+def _integration_error(model: DynamicModel, step: int) -> IntegrationError:
+    t_fail = model.t0 + step * model.step
+    return IntegrationError(
+        f"integration diverged at t = {t_fail:.6g} s (|x|, |y| > "
+        f"{model.par[_k.P_LIMIT]:g} m or non-finite state); check the "
+        "parameters or "
+        "reduce the step"
+    )
+
+
+def _checked(
+    model: DynamicModel, status: int, step: int, out: NDArray[np.float64]
+) -> None:
+    # one sum instead of an isfinite mask: NaN and inf propagate into it (the
+    # kernel bounds the state, so a finite record cannot overflow the sum)
+    if status != _k.STATUS_OK or not math.isfinite(float(out.sum())):
+        raise _integration_error(model, step)
+
+
+def _kernel_args(model: DynamicModel) -> tuple[Any, ...]:
+    return (
+        model.y0,
+        model.t0,
+        model.step,
+        model.n_steps,
+        model.par,
+        model.ptab,
+        model.gtab,
+        model.btab,
+    )
+
+
 def run_model(model: DynamicModel, *, record_from: int = 0) -> NDArray[np.float64]:
     """Integrate a :class:`DynamicModel` with the compiled RK4 kernel.
 
@@ -264,26 +303,67 @@ def run_model(model: DynamicModel, *, record_from: int = 0) -> NDArray[np.float6
     """
     n_rec = model.n_steps + 1 - record_from
     out = np.empty((n_rec, len(_k.CHANNELS)))
-    status, step, _ = _k.rk4_run(
-        model.y0,
-        model.t0,
-        model.step,
-        model.n_steps,
-        model.par,
-        model.ptab,
-        model.gtab,
-        model.btab,
-        out,
-        record_from,
+    status, step, _ = _k.rk4_run(*_kernel_args(model), out, record_from)
+    _checked(model, status, step, out)
+    return out
+
+
+def run_model_decimated(
+    model: DynamicModel,
+    *,
+    record_from: int,
+    taps: NDArray[np.float64],
+    decimation: int,
+    first: int,
+    n_out: int,
+) -> NDArray[np.float64]:
+    """:func:`run_model` followed by the zero-phase FIR decimation, fused.
+
+    Equals ``synth._kernels.fir_decimate(run_model(model,
+    record_from=record_from), taps, decimation, first, n_out)`` bit for bit,
+    without the record of every node (:func:`synth._kernels.rk4_decimate`);
+    the windows must lie inside the record (``first * decimation >= L`` and
+    ``(first + n_out - 1) * decimation + L <= n_steps - record_from``, L the
+    FIR's half length).
+
+    Returns
+    -------
+    out : ndarray, shape (n_out, len(synth._kernels.CHANNELS))
+    """
+    half = (taps.size - 1) // 2
+    if first * decimation < half or (
+        (first + n_out - 1) * decimation + half > model.n_steps - record_from
+    ):
+        raise ValueError("the FIR windows must lie inside the recorded nodes")
+    status, step, _, out = _k.rk4_decimate(
+        *_kernel_args(model), record_from, taps, decimation, first, n_out
     )
-    # one sum instead of an isfinite mask: NaN and inf propagate into it (the
-    # kernel bounds the state, so a finite record cannot overflow the sum)
-    if status != _k.STATUS_OK or not math.isfinite(float(out.sum())):
-        t_fail = model.t0 + step * model.step
-        raise IntegrationError(
-            f"integration diverged at t = {t_fail:.6g} s (|x|, |y| > "
-            f"{model.par[_k.P_LIMIT]:g} m or non-finite state); check the "
-            "parameters or "
-            "reduce the step"
-        )
+    _checked(model, status, step, out)
+    return out
+
+
+def run_model_channels(
+    model: DynamicModel,
+    *,
+    record_from: int,
+    channels: tuple[str, ...],
+    n_rec: int | None = None,
+) -> NDArray[np.float64]:
+    """:func:`run_model` recording only ``channels`` (names of ``CHANNELS``).
+
+    Returns
+    -------
+    out : ndarray, shape (len(channels), n_rec)
+        Channels first, the nodes ``record_from ...`` (``n_rec`` of them, default
+        all to the last); row j equals the column ``channels[j]`` of
+        :func:`run_model`'s record bit for bit.
+    """
+    columns = np.array([_k.CHANNELS.index(c) for c in channels], dtype=np.int64)
+    n_all = model.n_steps + 1 - record_from
+    n_rec = n_all if n_rec is None else n_rec
+    if not 0 <= n_rec <= n_all:
+        raise ValueError(f"n_rec must be in [0, {n_all}], got {n_rec}")
+    out = np.empty((columns.size, n_rec))
+    status, step, _ = _k.rk4_channels(*_kernel_args(model), out, record_from, columns)
+    _checked(model, status, step, out)
     return out

@@ -23,7 +23,12 @@ from synth import _kernels as _k
 from synth.dynamics.build import build_model
 from synth.dynamics.config import Conditions
 from synth.dynamics.linear import omega_from_rpm
-from synth.dynamics.model import DynamicModel, run_model
+from synth.dynamics.model import (
+    DynamicModel,
+    run_model,
+    run_model_channels,
+    run_model_decimated,
+)
 from synth.dynamics.response import Response
 from synth.params import GearPair, Spall, check_number
 from synth.stiffness import MeshStiffness
@@ -32,8 +37,10 @@ __all__ = [
     "DECIMATION_MARGIN",
     "DECIMATION_PASSBAND",
     "DECIMATION_STOPBAND_DB",
+    "SIMULATED_CHANNELS",
     "decimation_taps",
     "simulate",
+    "simulate_channels",
 ]
 
 DECIMATION_PASSBAND = 0.4
@@ -46,6 +53,13 @@ DECIMATION_STOPBAND_DB = 90.0
 DECIMATION_MARGIN = 32
 """Output samples simulated at each end for the FIR's window (its half length is
 28.6 q + 1 integrator steps, < 30 output samples)."""
+
+
+SIMULATED_CHANNELS = (
+    *(c for c in _k.CHANNELS if not c.startswith(("u_", "du_", "ddu_"))),
+    "theta_p",
+)
+"""Response channels :func:`simulate_channels` can return."""
 
 
 @functools.lru_cache(maxsize=16)
@@ -83,21 +97,36 @@ def _check_sampling(fs: float, duration: float, max_frequency: float | None) -> 
 
 
 def _output_rows(
-    out: NDArray[np.float64], q: int, n_margin: int, n_out: int, resample: bool
+    model: DynamicModel,
+    record_from: int,
+    n_margin: int,
+    n_out: int,
+    resample: bool,
 ) -> NDArray[np.float64]:
-    """Return the recorded rows at the output rate (or every integrator step)."""
+    """Integrate and return the recorded rows at the output rate (or every step)."""
+    q = model.decimation
     if resample and q > 1:
         # = scipy.signal.resample_poly(out, 1, q, axis=0)[m : m + n_out] (its Kaiser
-        # FIR), computing only the kept rows, whose windows lie inside the margin
-        taps = decimation_taps(q).copy()
+        # FIR), computing only the kept rows, whose windows lie inside the margin,
+        # fused with the integration (no record of every node)
+        taps = decimation_taps(q)
         m = n_margin // q
         half = (taps.size - 1) // 2
-        if m * q >= half and (m + n_out - 1) * q + half < out.shape[0]:
-            return _k.fir_decimate(out, taps, q, m, n_out)
+        if m * q >= half and (m + n_out - 1) * q + half <= model.n_steps - record_from:
+            return run_model_decimated(
+                model,
+                record_from=record_from,
+                taps=taps,
+                decimation=q,
+                first=m,
+                n_out=n_out,
+            )
+        out = run_model(model, record_from=record_from)
         dec = scipy.signal.resample_poly(
-            np.ascontiguousarray(out.T), 1, q, axis=1, window=taps
+            np.ascontiguousarray(out.T), 1, q, axis=1, window=taps.copy()
         )
         return dec[:, m : m + n_out].T
+    out = run_model(model, record_from=record_from)
     if resample:
         return out[n_margin : n_margin + n_out]
     return out[: n_out * q]
@@ -232,8 +261,86 @@ def simulate(
     q = model.decimation
     n_margin = round(margin * fs) * q
     n_settle = round(-model.t0 / model.step) - n_margin
-    out = run_model(model, record_from=n_settle)
-    out = _output_rows(out, q, n_margin, round(duration * fs), resample)
+    out = _output_rows(model, n_settle, n_margin, round(duration * fs), resample)
     return _response(
         out, model, rate=fs if resample else fs * q, decimation=q if resample else 1
     )
+
+
+def simulate_channels(
+    pair: GearPair,
+    spall: Spall | None = None,
+    *,
+    speed_rpm: float,
+    duration: float,
+    fs: float,
+    channels: tuple[str, ...],
+    conditions: Conditions | None = None,
+    stiffness: MeshStiffness | None = None,
+    **records: Any,
+) -> tuple[NDArray[np.float64], float]:
+    """Simulate like ``simulate(..., resample=False)``, recording only some channels.
+
+    The same run and the same values bit for bit as the attributes of
+    :func:`simulate`'s :class:`Response` with ``resample=False`` (every
+    integrator step), but only ``channels`` are recorded: what a sensor model
+    that filters at the integrator rate needs (the dataset's four bearing
+    accelerations and the pinion angle), without the record of all 24 kernel
+    channels, the rotations and the Response.
+
+    Parameters
+    ----------
+    pair, spall, speed_rpm, duration, fs, conditions, stiffness, **records
+        As :func:`simulate`.
+    channels : tuple of str
+        Names among :data:`SIMULATED_CHANNELS` (Response attribute names:
+        ``"ax_p"``, ``"y_g"``, ``"mesh_force"``, ..., ``"theta_p"``).
+
+    Returns
+    -------
+    signals : ndarray, shape (len(channels), n)
+        Row j is channel ``channels[j]`` at the integrator rate, n =
+        ``round(duration * fs)`` times the decimation.
+    rate : float
+        The integrator rate ``fs * decimation`` [Hz].
+
+    Examples
+    --------
+    >>> from synth.stiffness import rectangular_stiffness
+    >>> pair = GearPair.paper()
+    >>> x, rate = simulate_channels(pair, speed_rpm=600, duration=0.01, fs=10_000,
+    ...                             channels=("ay_p", "theta_p"),
+    ...                             stiffness=rectangular_stiffness(pair))
+    >>> x.shape, round(rate)
+    ((2, 900), 90000)
+    """
+    bad = [c for c in channels if c not in SIMULATED_CHANNELS]
+    if bad:
+        raise ValueError(
+            f"unknown channel(s) {', '.join(map(repr, bad))}; choose from "
+            f"{', '.join(SIMULATED_CHANNELS)}"
+        )
+    _check_sampling(fs, duration, None)
+    model = build_model(
+        pair,
+        spall,
+        speed_rpm=speed_rpm,
+        duration=duration,
+        fs=fs,
+        conditions=Conditions.of(conditions, records),
+        stiffness=stiffness,
+    )
+    q = model.decimation
+    n = round(duration * fs) * q
+    # the pinion angle is the recorded vibration u_p plus the prescribed angle
+    out = run_model_channels(
+        model,
+        record_from=round(-model.t0 / model.step),
+        channels=tuple("u_p" if c == "theta_p" else c for c in channels),
+        n_rec=n,
+    )
+    rate = fs * q
+    for j, c in enumerate(channels):
+        if c == "theta_p":  # as the Response's: on the record's time grid
+            out[j] += _k.prescribed_angle(model.par, 0.0, 1.0 / rate, n)
+    return out, rate

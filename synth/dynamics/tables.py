@@ -298,7 +298,7 @@ def backlash_nodes(
         # by the load shares (a function of the prescribed pinion angle)
         flank = flank_profile_table(backlash, share.shape[0], n_terms=wm_terms)
         share_w = np.ascontiguousarray(np.hstack([share, share[:, :1]]))
-        th_half = _k.prescribed_uniform(par, t0, 0.5 * step, n_nodes)[0]
+        th_half = _k.prescribed_angle(par, t0, 0.5 * step, n_nodes)
         return _k.contact_backlash_nodes(
             float(backlash.half_gap), th_half, share_w, float(z_pinion), flank
         )
@@ -312,6 +312,6 @@ def backlash_nodes(
             n_terms=wm_terms,
         )
     # the mesh angle at t0 + j h/2, then the series by Taylor tables
-    psi = _k.prescribed_uniform(par, t0, 0.5 * step, n_nodes)[0]
+    psi = _k.prescribed_angle(par, t0, 0.5 * step, n_nodes)
     psi *= z_pinion
     return fractal_backlash_taylor(psi, backlash, n_terms=wm_terms)
