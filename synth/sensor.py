@@ -35,12 +35,15 @@ is the horizontal accelerometer of the paper's Fig. 17), then the tach.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
+
+from synth import _kernels as _k
 
 __all__ = [
     "ACCELEROMETERS",
@@ -270,6 +273,22 @@ def anti_alias_sos(
     return signal.ellip(order, rp, rs, wn, btype="low", output="sos", fs=fs_in)
 
 
+@functools.lru_cache(maxsize=16)
+def _anti_alias_design(
+    fs_in: float, fs_out: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    """:func:`anti_alias_sos`, its ``sosfilt_zi`` and ``sosfiltfilt``'s edge (cached).
+
+    The arrays are read-only (shared by the runs of a process).
+    """
+    sos = anti_alias_sos(fs_in, fs_out)
+    zi = signal.sosfilt_zi(sos)
+    n_taps = 2 * sos.shape[0] + 1 - min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum())
+    for a in (sos, zi):
+        a.setflags(write=False)
+    return sos, zi, 3 * int(n_taps)
+
+
 def anti_alias(x: ArrayLike, fs_in: float, fs_out: float) -> NDArray[np.float64]:
     """Zero-phase anti-aliasing of ``x`` (..., n) before sampling at ``fs_out``.
 
@@ -471,9 +490,16 @@ def measure(
             f"theta_p must have shape ({acc.shape[-1]},), got {theta.shape}"
         )
     path = transfer_path_sos(resonance_frequency, resonance_damping, fs_in)
-    structural = signal.sosfilt(path, acc, axis=-1)  # causal: physics
-    filtered = anti_alias(structural, fs_in, fs)  # zero phase: no delay
-    out = sample(filtered, fs_in, fs, n_samples, start=skip)
+    # the causal transfer path (physics), then the zero-phase anti-alias: the
+    # values of signal.sosfilt and anti_alias, in one compiled pass
+    aa, aa_zi, edge = _anti_alias_design(fs_in, fs)
+    if acc.shape[-1] <= edge:
+        raise ValueError(
+            f"the input holds {acc.shape[-1]} samples, too few for the "
+            f"anti-alias filter's {edge}-sample edges"
+        )
+    ext = _k.sensor_filter(np.ascontiguousarray(acc), path, aa, aa_zi, edge)
+    out = sample(ext[:, edge : edge + acc.shape[-1]], fs_in, fs, n_samples, start=skip)
     if unit == "g":
         out = out / STANDARD_GRAVITY
     out = add_noise(out, snr_db, rng)

@@ -144,3 +144,37 @@ def test_physics_simulator_declares_its_channels():
     assert out.units == tuple(units) and out.signals.dtype == np.float32
     assert out.signals.shape == (5, 500)
     assert math.isfinite(float(out.signals.std()))
+
+
+def test_the_few_channel_path_stores_the_response_path_bit_for_bit():
+    # simulate_physics records only what the sensor reads; the signals are those
+    # of physics_response (the whole Response) through scipy's filters
+    from scipy import signal
+
+    from synth.sensor import (
+        STANDARD_GRAVITY,
+        add_noise,
+        anti_alias,
+        tach_signal,
+        transfer_path_sos,
+    )
+
+    plan = physics_plan(n_runs=6, duration=0.1, healthy_fraction=0.0)
+    for spec in draw_runs(plan, seed=5):
+        got = simulate_physics(spec, rng=np.random.default_rng(spec.seed)).signals
+        r, sensor = physics_response(spec)
+        acc = np.stack([getattr(r, c.source) for c in sensor.channels[:-1]])
+        skip = round(sensor.settle_samples * r.fs / sensor.fs)
+        path = transfer_path_sos(
+            sensor.resonance_frequency, sensor.resonance_damping, r.fs
+        )
+        filt = anti_alias(signal.sosfilt(path, acc, axis=-1), r.fs, sensor.fs)
+        out = sample(filt, r.fs, sensor.fs, spec.n_samples, start=skip)
+        if sensor.unit == "g":
+            out = out / STANDARD_GRAVITY
+        out = add_noise(out, sensor.snr_db, np.random.default_rng(spec.seed))
+        theta = sample(
+            r.theta_p[np.newaxis], r.fs, sensor.fs, spec.n_samples, start=skip
+        )
+        ref = np.vstack([out, tach_signal(theta[0])]).astype(np.float32)
+        assert_array_equal(got, ref, err_msg=spec.speed_profile)

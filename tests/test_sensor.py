@@ -258,3 +258,20 @@ def test_sensor_model_drops_its_settling_prefix(rng):
 def test_bad_sensor_input_is_refused(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+@pytest.mark.parametrize("n_ch", [4, 3])
+def test_compiled_sensor_filter_is_scipy_sosfilt_then_sosfiltfilt(n_ch, rng):
+    # the compiled pass that measure uses gives scipy's values bit for bit
+    from synth import _kernels as K
+
+    fs_in, fs = 90_000.0, 10_000.0
+    x = rng.normal(size=(n_ch, 20_000)) * 1e3 + 50.0
+    path = transfer_path_sos(3123.4, 0.05, fs_in)
+    aa = anti_alias_sos(fs_in, fs)
+    ref = signal.sosfiltfilt(aa, signal.sosfilt(path, x, axis=-1), axis=-1)
+    ntaps = 2 * aa.shape[0] + 1 - min((aa[:, 2] == 0).sum(), (aa[:, 5] == 0).sum())
+    edge = 3 * int(ntaps)
+    ext = K.sensor_filter(x, path, aa, signal.sosfilt_zi(aa), edge)
+    assert_array_equal(ext[:, edge : edge + x.shape[1]], ref)
+    assert_array_equal(anti_alias(signal.sosfilt(path, x, axis=-1), fs_in, fs), ref)

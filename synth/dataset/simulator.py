@@ -20,9 +20,10 @@ and the pitch-error pattern are bound by hand (they are not one field each).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
 
@@ -38,6 +39,7 @@ from synth.dynamics import (
     Response,
     SpeedProfile,
     simulate,
+    simulate_channels,
 )
 from synth.params import GearPair
 from synth.sensor import Channel, SensorModel, channels_for
@@ -161,6 +163,45 @@ def run_conditions(spec: RunSpec, base: Conditions) -> Conditions:
     return dataclasses.replace(base, **changed)
 
 
+class _RunInputs(NamedTuple):
+    pair: GearPair
+    sensor: SensorModel
+    speed_rpm: float
+    duration: float
+    conditions: Conditions
+
+
+def _run_inputs(spec: RunSpec) -> _RunInputs:
+    """Return the pair, sensor, start speed, simulated span and records of a run."""
+    pair = gear_pair(spec.pair)
+    try:
+        sensor = sensor_model(spec)
+    except ValueError as exc:
+        raise RunFailed(f"sensor model refused the run: {first_line(exc)}") from exc
+    settle = sensor.settle_samples / spec.fs
+    start_rpm, profile = speed_profile(spec, settle)
+    errors = ManufacturingErrors.random(
+        np.random.default_rng(spec.pair_seed),
+        pair,
+        eccentricity=0.0,
+        pitch_error_rms=spec.pitch_error,
+    )
+    conditions = run_conditions(spec, Conditions(errors=errors, profile=profile))
+    duration = sensor.total_samples(spec.n_samples) / spec.fs
+    return _RunInputs(pair, sensor, start_rpm, duration, conditions)
+
+
+@contextlib.contextmanager
+def _physics_refusals() -> Iterator[None]:
+    """Turn the physics' refusals of a run into :class:`RunFailed`."""
+    try:
+        yield
+    except IntegrationError as exc:
+        raise RunFailed(first_line(exc)) from exc
+    except ValueError as exc:  # the physics refuses the parameters
+        raise RunFailed(f"physics refused the run: {first_line(exc)}") from exc
+
+
 def physics_response(spec: RunSpec) -> tuple[Response, SensorModel]:
     """Run the dynamics of one run: the response the sensor model records.
 
@@ -196,39 +237,27 @@ def physics_response(spec: RunSpec) -> tuple[Response, SensorModel]:
     ``sensor.settle_time`` more than the record at each end; the sensor
     filters that, samples it at ``spec.fs`` and drops the margins.
     """
-    pair = gear_pair(spec.pair)
-    try:
-        sensor = sensor_model(spec)
-    except ValueError as exc:
-        raise RunFailed(f"sensor model refused the run: {first_line(exc)}") from exc
-    settle = sensor.settle_samples / spec.fs
-    start_rpm, profile = speed_profile(spec, settle)
-    errors = ManufacturingErrors.random(
-        np.random.default_rng(spec.pair_seed),
-        pair,
-        eccentricity=0.0,
-        pitch_error_rms=spec.pitch_error,
-    )
-    conditions = run_conditions(spec, Conditions(errors=errors, profile=profile))
-    try:
+    run = _run_inputs(spec)
+    with _physics_refusals():
         response = simulate(
-            pair,
+            run.pair,
             spec.spall(),
-            speed_rpm=start_rpm,
-            duration=sensor.total_samples(spec.n_samples) / spec.fs,
+            speed_rpm=run.speed_rpm,
+            duration=run.duration,
             fs=spec.fs,
-            conditions=conditions,
+            conditions=run.conditions,
             resample=False,
         )
-    except IntegrationError as exc:
-        raise RunFailed(first_line(exc)) from exc
-    except ValueError as exc:  # the physics refuses the parameters
-        raise RunFailed(f"physics refused the run: {first_line(exc)}") from exc
-    return response, sensor
+    return response, run.sensor
 
 
 def simulate_physics(spec: RunSpec, *, rng: np.random.Generator) -> RunSignals:
     """Simulate one run with the 6-DOF physics and the sensor model.
+
+    The run of :func:`physics_response`, recording only what the sensor model
+    reads (:func:`synth.dynamics.simulate_channels`: the four bearing
+    accelerations and the pinion angle at the integrator rate, the same values
+    bit for bit as the Response's).
 
     Parameters
     ----------
@@ -249,15 +278,25 @@ def simulate_physics(spec: RunSpec, *, rng: np.random.Generator) -> RunSignals:
         or the physics or the sensor model refuses the run's parameters (a
         ``ValueError``, e.g. a spall that reaches the root fillet).
     """
-    response, sensor = physics_response(spec)
-    acc = np.stack([getattr(response, c.source) for c in sensor.channels[:-1]])
+    run = _run_inputs(spec)
+    ch = run.sensor.channels
+    sources = tuple(c.source for c in ch)
+    with _physics_refusals():
+        rec, rate = simulate_channels(
+            run.pair,
+            spec.spall(),
+            speed_rpm=run.speed_rpm,
+            duration=run.duration,
+            fs=spec.fs,
+            channels=sources,
+            conditions=run.conditions,
+        )
     try:
-        signals = sensor.measure(
-            acc, response.theta_p, fs_in=response.fs, n_samples=spec.n_samples, rng=rng
+        signals = run.sensor.measure(
+            rec[:-1], rec[-1], fs_in=rate, n_samples=spec.n_samples, rng=rng
         )
     except ValueError as exc:
         raise RunFailed(f"sensor model refused the run: {first_line(exc)}") from exc
-    ch = sensor.channels
     return RunSignals(signals, tuple(c.name for c in ch), tuple(c.unit for c in ch))
 
 
