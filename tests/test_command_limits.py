@@ -156,9 +156,11 @@ def test_an_unreachable_scheduler_fails_within_seconds_naming_it(tmp_path):
 
 def test_a_dataset_says_what_it_will_take_before_it_starts(tmp_path):
     plan = _plan(tmp_path, TINY)
+    # the first simulation of a fresh install compiles the numba kernels
+    # (about a minute on a loaded 2-core machine): a generous limit
     status, _, err, _ = _cli(
         "dataset", "--out", tmp_path / "ds", "--plan", plan, "--n", "2",
-        "--workers", "1",
+        "--workers", "1", timeout=600,
     )  # fmt: skip
     assert status == 0, err
     first = err.strip().splitlines()[0]

@@ -286,10 +286,20 @@ class Plan:
         if self.n_records == 0:
             raise plan_error("the plan has no runs (n_runs = 0 and no progressions)")
         if self.n_records > MAX_RECORDS:
+            from synth.budget import (
+                BYTES_PER_RECORD,
+                SECONDS_PER_RECORD,
+                format_bytes,
+                format_seconds,
+            )
+
+            n = float(self.n_records)
             raise plan_error(
-                f"the plan has {self.n_records:.3g} records (runs, progression and "
-                f"machine records); at most {MAX_RECORDS:.0e} fit in one dataset, "
-                "whose driver holds every record's label row"
+                f"the plan has {n:.3g} records (runs, progression and machine "
+                f"records); their label rows alone would need ~"
+                f"{format_bytes(n * BYTES_PER_RECORD)} of the driver's memory and "
+                f"~{format_seconds(n * SECONDS_PER_RECORD)} to draw; at most "
+                f"{MAX_RECORDS:.0e} records fit in one dataset"
             )
 
     def _check_cells(self) -> None:
