@@ -44,7 +44,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from diagnose._validate import integer, positive_number, tooth_count
-from diagnose.channels import ChannelLayout, channel_layout
+from diagnose.channels import ChannelLayout, run_layout
 from diagnose.fault_score import SHAFTS, PhysicsScore, gear_frequencies, physics_score
 from diagnose.localisation import localisation
 from diagnose.speed import refine_frequencies
@@ -421,18 +421,9 @@ class PhysicsDetector(BaseEstimator):
         return cal.standard(scores)
 
     def _layout(self, X: NDArray[np.float64]) -> ChannelLayout:
-        if X.ndim != 3:
-            raise ValueError(
-                f"X must have shape (n_signals, n_samples) or (n_runs, n_channels, "
-                f"n_samples), got {X.shape}"
-            )
-        lay = channel_layout(X.shape[1], self.channels, self.tach)
-        if lay.tach is None and isinstance(self.rpm, str):
-            raise ValueError(
-                "with 3-D X each run's speed comes from its tach: give tach= (or "
-                "one nominal rpm for every run)"
-            )
-        return lay
+        return run_layout(
+            X.shape, self.channels, self.tach, self.rpm, two_d="(n_signals, n_samples)"
+        )
 
     def _check_params(self) -> None:
         positive_number(self.fs, "fs")

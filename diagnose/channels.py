@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ChannelLayout", "channel_layout"]
+__all__ = ["ChannelLayout", "channel_layout", "run_layout"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,3 +108,31 @@ def channel_layout(
     if not acc:
         raise ValueError("X holds no accelerometer channel besides the tach")
     return ChannelLayout(tuple(names[k] for k in acc), acc, index)
+
+
+def run_layout(
+    shape: tuple[int, ...],
+    channels: Sequence[str] | None,
+    tach: str | int | None,
+    rpm: object,
+    *,
+    two_d: str,
+) -> ChannelLayout:
+    """Return the layout of 3-D input ``(n_runs, n_channels, n_samples)``.
+
+    The shared check of the estimators that take several channels a run
+    (``GearFeatures``, ``PhysicsDetector``): 3-D input, and a tach when the
+    speed is to come from each run (``rpm`` given as a string mode).
+    ``two_d`` names the estimator's 2-D form in the error message.
+    """
+    if len(shape) != 3:
+        raise ValueError(
+            f"X must have shape {two_d} or (n_runs, n_channels, n_samples), got {shape}"
+        )
+    lay = channel_layout(shape[1], channels, tach)
+    if lay.tach is None and isinstance(rpm, str):
+        raise ValueError(
+            "with 3-D X each run's speed comes from its tach: give tach= (or "
+            "one nominal rpm for every run)"
+        )
+    return lay

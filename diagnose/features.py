@@ -91,7 +91,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from diagnose._validate import integer, positive_number, tooth_count, unit_fraction
 from diagnose.baseline import split_speed_column
-from diagnose.channels import ChannelLayout, channel_layout
+from diagnose.channels import ChannelLayout, run_layout
 from diagnose.fault_score import SHAFTS, physics_score
 from diagnose.indicators import GEAR_INDICATORS, gear_indicators
 from diagnose.localisation import localisation
@@ -519,18 +519,9 @@ class GearFeatures(TransformerMixin, BaseEstimator):
         )
 
     def _layout(self, X: NDArray[np.float64]) -> ChannelLayout:
-        if X.ndim != 3:
-            raise ValueError(
-                f"X must have shape (n_runs, n_samples) or (n_runs, n_channels, "
-                f"n_samples), got {X.shape}"
-            )
-        lay = channel_layout(X.shape[1], self.channels, self.tach)
-        if lay.tach is None and isinstance(self.rpm, str):
-            raise ValueError(
-                "with 3-D X each run's speed comes from its tach: give tach= (or "
-                "one nominal rpm for every run)"
-            )
-        return lay
+        return run_layout(
+            X.shape, self.channels, self.tach, self.rpm, two_d="(n_runs, n_samples)"
+        )
 
     def _transform_runs(self, X: NDArray[np.float64], fs: float) -> NDArray[np.float64]:
         """Features of 3-D input, shape (n_runs, n_accelerometers * n_features)."""
