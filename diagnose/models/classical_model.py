@@ -169,6 +169,19 @@ class ClassicalModel:
         s = {t: pipeline_scores(p, F, t, self.n_classes) for t, p in self.pipes.items()}
         return Scores(s.get("detect"), s.get("severity"), s.get("size"))
 
+    def scores_features(self, F: NDArray[np.float64]) -> Scores:
+        """Scores of feature rows computed by the pipelines' own feature step."""
+        after = next(iter(self.pipes.values())).steps[1][1]
+        expected = getattr(after, "n_features_in_", F.shape[-1])
+        if F.ndim != 2 or F.shape[1] != expected:
+            raise ValueError(f"features must have shape (n, {expected}), got {F.shape}")
+        return self._from_features(F)
+
+    @property
+    def feature_step(self) -> Any:
+        """The GearFeatures step every pipeline of the model starts with."""
+        return next(iter(self.pipes.values())).steps[0][1]
+
     def scores_dataset(self, dataset: Dataset, run_ids: NDArray[np.int64]) -> Scores:
         """Scores of some runs of a dataset."""
         feats = next(iter(self.pipes.values())).steps[0][1]

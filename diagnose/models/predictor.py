@@ -59,6 +59,19 @@ class TrainedModel:
             self._impl.scores_dataset(dataset, run_ids), self.config["calibration"]
         )
 
+    def predict_features(self, features: NDArray[np.float64]) -> Predictions:
+        """Calibrated predictions from GearFeatures rows (classical models only).
+
+        ``features`` must be what the model's own feature step computes of
+        its records (:func:`~diagnose.models.record_features.record_features`
+        with the model's pair, channels and tach), e.g. of records re-noised
+        by the benchmark.
+        """
+        if self.config["model"] == "cnn":
+            raise ValueError("the cnn reads signals, not features: use predict_dataset")
+        F = np.asarray(features, dtype=np.float64)
+        return calibrated(self._impl.scores_features(F), self.config["calibration"])
+
     def check_recording(self, recording: Any, *, teeth: tuple[int, int]) -> None:
         """Refuse a recording of another gear pair, fs or channel set (one line)."""
         check_recording(
