@@ -18,13 +18,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
+from real_data import (
+    EXCERPT_ROWS,
+    EXCERPTS,
+    full_spectraquest_dir,
+    needs_full_spectraquest,
+    spectraquest_dir,
+)
 
 from diagnose import Recording, RecordingError, RecordingWarning, read_recording
 from diagnose.io import STANDARD_GRAVITY
 
 HERE = Path(__file__).resolve().parent
 GOLDEN = HERE / "data" / "golden_recording.csv"
-SPECTRAQUEST = HERE.parent.parent / "shared" / "data" / "spectraquest"
 
 # --------------------------------------------------------------------------
 # the golden file: 10 rows of the gearspall format, values pinned here
@@ -744,25 +750,50 @@ def test_no_clipping_warning_for_clean_or_constant_signals(tmp_path):
 # the real recordings
 
 
-SPECTRAQUEST_FILES = sorted(SPECTRAQUEST.glob("*.csv.gz"))
+# the excerpts in data/ (3 s of each file), and the full files when ../shared holds
+# them (tests/helpers/real_data.py)
+SPECTRAQUEST_DIRS = [d for d in (spectraquest_dir(), full_spectraquest_dir()) if d]
+SPECTRAQUEST_FILES = [
+    p for d in dict.fromkeys(SPECTRAQUEST_DIRS) for p in sorted(d.glob("*.csv.gz"))
+]
 SPECTRAQUEST_FIRST_ROW = {"h30hz0.csv.gz": [4.63671, 0.516978, -3.20594, 1.82241]}
 
 
-@pytest.mark.skipif(not SPECTRAQUEST_FILES, reason="../shared/data/spectraquest absent")
-@pytest.mark.parametrize("path", SPECTRAQUEST_FILES, ids=lambda p: p.name)
+def _sq_id(path):
+    return f"{'excerpt' if path.parent == EXCERPTS else 'full'}/{path.name}"
+
+
+@pytest.mark.skipif(not SPECTRAQUEST_FILES, reason="SpectraQuest recordings absent")
+@pytest.mark.parametrize("path", SPECTRAQUEST_FILES, ids=_sq_id)
 def test_spectraquest_with_fs(path):
     rec = read_clean(path, fs=12_800)
     with gzip.open(path, "rt") as fh:
         n_lines = sum(1 for _ in fh)
     assert rec.channels == ("a1", "a2", "a3", "a4")
-    assert rec.data.shape == (4, n_lines - 1) and 88_000 < n_lines < 115_000
+    assert rec.data.shape == (4, n_lines - 1)
+    if path.parent == EXCERPTS:
+        assert n_lines - 1 == EXCERPT_ROWS  # data/README.md
+    else:
+        assert 88_000 < n_lines < 115_000
     assert rec.fs == 12_800 and rec.units == ("", "", "", "")
     assert np.all(np.abs(rec.data) < 100) and np.all(rec.data.std(axis=1) > 0.1)
     if path.name in SPECTRAQUEST_FIRST_ROW:
         assert_array_equal(rec.data[:, 0], SPECTRAQUEST_FIRST_ROW[path.name])
 
 
-@pytest.mark.skipif(not SPECTRAQUEST_FILES, reason="../shared/data/spectraquest absent")
+@needs_full_spectraquest
+@pytest.mark.parametrize("name", sorted(p.name for p in EXCERPTS.glob("*.csv.gz")))
+def test_spectraquest_excerpts_are_the_first_rows_of_the_originals(name):
+    # data/README.md: each excerpt is the header and the first EXCERPT_ROWS lines of
+    # its source file, byte for byte
+    with gzip.open(EXCERPTS / name, "rt") as fh:
+        excerpt = fh.read()
+    with gzip.open(full_spectraquest_dir() / name, "rt") as fh:
+        original = [next(fh) for _ in range(EXCERPT_ROWS + 1)]
+    assert excerpt == "".join(original)
+
+
+@pytest.mark.skipif(not SPECTRAQUEST_FILES, reason="SpectraQuest recordings absent")
 def test_spectraquest_without_fs_is_refused():
     with pytest.raises(RecordingError, match=r"no time column and no sampling rate"):
         read_recording(SPECTRAQUEST_FILES[0])

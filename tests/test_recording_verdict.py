@@ -1,5 +1,5 @@
 """The band-scan verdict on recordings: the 23-tooth rig case, the command line, and
-SpectraQuest leave-one-load-out (skipped when ../shared/data/spectraquest is absent).
+SpectraQuest leave-one-load-out (on the full recordings: skipped without ../shared).
 
 :mod:`diagnose.recording_verdict`, :mod:`diagnose.commands.baseline`,
 :mod:`diagnose.mesh_fit`, ``gearspall analyze --baseline``.
@@ -7,11 +7,11 @@ SpectraQuest leave-one-load-out (skipped when ../shared/data/spectraquest is abs
 
 import json
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.io.wavfile
+from real_data import full_spectraquest_dir, needs_full_spectraquest
 from rig import F_RES, RPM, Z_PINION, rig_signal
 from rig import FS as RIG_FS
 
@@ -203,12 +203,14 @@ def test_swapped_teeth_warn_that_the_spectrum_does_not_fit():
 
 # ------------------------------------------------------------------ SpectraQuest
 
-DATA = Path(__file__).parents[2] / "shared" / "data" / "spectraquest"
+# the verdict's baseline needs >= 14 one-second segments from two whole healthy files:
+# more than the 3 s excerpts in data/ (tests/helpers/real_data.py)
+DATA = full_spectraquest_dir()
 SQ_FS, SQ_TEETH, SQ_RPM = 12_800.0, (32, 80), 1785.0  # fs and teeth inferred
 LOADS = (0, 50, 90)
 
 
-@pytest.mark.skipif(not DATA.is_dir(), reason=f"SpectraQuest recordings not at {DATA}")
+@needs_full_spectraquest
 def test_spectraquest_leave_one_load_out_channel_a1():
     # baseline = the two other loads' healthy files (whole); healthy-only calibration
     recs = {
