@@ -53,6 +53,7 @@ def excerpts(source: Path, out: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Write the files; return the exit status."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument(
         "--spectraquest",
