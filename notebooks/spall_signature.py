@@ -4,7 +4,7 @@
 # without the spall) of the paper's pair at 20 kW, fs = 10 kHz, settle and
 # drive at the package defaults, for `MeshModel(spall_contact="paper")` and
 # `"slices"`, with and without manufacturing errors. Run:
-# `python notebooks/02_spall_signature.py` (about 1 CPU-minute).
+# `python notebooks/spall_signature.py` (about 1 CPU-minute).
 
 # %%
 import math
