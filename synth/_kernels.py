@@ -680,6 +680,71 @@ def _fir_row(
         i += 1
 
 
+FIR_BLOCK = 4
+"""Output rows :func:`rk4_decimate` filters together (one pass over their windows)."""
+
+
+@njit(cache=True)
+def fir_block_taps(
+    taps: NDArray[np.float64], q: int, n_rows: int
+) -> NDArray[np.float64]:
+    """Taps of ``n_rows`` consecutive output rows on one window, for :func:`_fir_block`.
+
+    Row k of the result holds ``taps`` shifted by (n_rows - 1 - k) q and zeros
+    elsewhere, over the window of all the rows (2 L + 1 + (n_rows - 1) q nodes,
+    padded with zeros to a multiple of eight): entry s multiplies the node s
+    before the newest one.
+    """
+    n_taps = taps.shape[0]
+    span = n_taps + (n_rows - 1) * q
+    span = (span + 7) // 8 * 8
+    tp = np.zeros((n_rows, span))
+    for k in range(n_rows):
+        off = (n_rows - 1 - k) * q
+        for i in range(n_taps):
+            tp[k, off + i] = taps[i]
+    return tp
+
+
+@njit(cache=True)
+def _fir_block(
+    acc: NDArray[np.float64],
+    ring: NDArray[np.float64],
+    mask: int,
+    newest: int,
+    tp: NDArray[np.float64],
+) -> None:
+    """Rows of :func:`_fir_row` for several outputs at once: ``acc[k]`` for row k.
+
+    ``acc[k] = Σ_s tp[k, s] ring[(newest - s) & mask]``, s ascending, eight taps
+    per pass as :func:`_fir_row`; each group of eight ring rows is read once
+    (from the L1 cache) for all the rows instead of once per row, which is what
+    bounded the single-row filter. Row k's sum runs over its own taps in the
+    order of :func:`fir_decimate`; the zero taps of :func:`fir_block_taps` add
+    +0.0 (the ring holds finite values, zeros where never written), so each row
+    equals :func:`fir_decimate`'s bit for bit.
+    """
+    n_rows, span = tp.shape
+    n_ch = acc.shape[1]
+    acc[:] = 0.0
+    for s in range(0, span, 8):
+        s0 = ring[(newest - s) & mask]
+        s1 = ring[(newest - s - 1) & mask]
+        s2 = ring[(newest - s - 2) & mask]
+        s3 = ring[(newest - s - 3) & mask]
+        s4 = ring[(newest - s - 4) & mask]
+        s5 = ring[(newest - s - 5) & mask]
+        s6 = ring[(newest - s - 6) & mask]
+        s7 = ring[(newest - s - 7) & mask]
+        for k in range(n_rows):
+            h0, h1, h2, h3 = tp[k, s], tp[k, s + 1], tp[k, s + 2], tp[k, s + 3]
+            h4, h5, h6, h7 = tp[k, s + 4], tp[k, s + 5], tp[k, s + 6], tp[k, s + 7]
+            row = acc[k]
+            for j in range(n_ch):
+                a = (((row[j] + h0 * s0[j]) + h1 * s1[j]) + h2 * s2[j]) + h3 * s3[j]
+                row[j] = (((a + h4 * s4[j]) + h5 * s5[j]) + h6 * s6[j]) + h7 * s7[j]
+
+
 @njit(cache=True)
 def rk4_decimate(
     y0: NDArray[np.float64],
@@ -698,12 +763,14 @@ def rk4_decimate(
 ) -> tuple[int, int, NDArray[np.float64], NDArray[np.float64]]:
     """:func:`rk4_run` with :func:`fir_decimate` fused into its output.
 
-    The recorded nodes go into a ring buffer of the FIR's length (in cache)
-    instead of a record of every node; each output row is filtered as soon as
-    its window is complete, with the products and sums of :func:`fir_decimate`
-    in the same order, so ``y`` equals ``fir_decimate(out, taps, q_dec, first,
-    n_out)`` of :func:`rk4_run`'s ``out`` bit for bit. Needs ``first * q_dec >=
-    L`` (L = (len(taps) - 1) / 2) and the last window inside the record.
+    The recorded nodes go into a ring buffer (in cache) instead of a record of
+    every node; each block of :data:`FIR_BLOCK` output rows is filtered as soon
+    as the window of its last row is complete (:func:`_fir_block`), the rows
+    left over at the end one by one (:func:`_fir_row`), with the products and
+    sums of :func:`fir_decimate` in the same order, so ``y`` equals
+    ``fir_decimate(out, taps, q_dec, first, n_out)`` of :func:`rk4_run`'s
+    ``out`` bit for bit. Needs ``first * q_dec >= L`` (L = (len(taps) - 1) / 2)
+    and the last window inside the record.
 
     Returns
     -------
@@ -713,16 +780,20 @@ def rk4_decimate(
         The decimated record.
     """
     n_ch = len(CHANNELS)
-    n_taps = taps.shape[0]
-    half_len = (n_taps - 1) // 2
+    half_len = (taps.shape[0] - 1) // 2
+    tp = fir_block_taps(taps, q_dec, FIR_BLOCK)
     size = 1
-    while size < n_taps:
+    while size < tp.shape[1]:
         size *= 2
     mask = size - 1
-    ring = np.empty((size, n_ch))
+    ring = np.zeros((size, n_ch))
+    acc = np.empty((FIR_BLOCK, n_ch))
     y = np.zeros((n_out, n_ch))
+    n_blocked = n_out - n_out % FIR_BLOCK
     m = 0
     centre = first * q_dec + half_len
+    last_centre = centre + (n_out - 1) * q_dec
+    lag = (FIR_BLOCK - 1) * q_dec
     c = _consts(par)
     q, v, rot, sn, cn, p1 = _start(y0, t0, h, par, c)
     limit = par[P_LIMIT]
@@ -732,9 +803,15 @@ def rk4_decimate(
         b1, b2, b4 = _half_step_backlash(btab, n, n_steps)
         a1, fd, ff, delta, k, td = _rhs_p(p1, q, v, b1, c, ptab, gtab)
         r = n - record_from
-        if r >= 0 and m < n_out:
+        if r >= 0 and r <= last_centre:
             _write_row(ring[r & mask], q, v, a1, fd, ff, delta, k, b1, td)
-            if r == centre:
+            if m < n_blocked:
+                if r == centre + lag:
+                    _fir_block(acc, ring, mask, r, tp)
+                    y[m : m + FIR_BLOCK] = acc
+                    m += FIR_BLOCK
+                    centre += FIR_BLOCK * q_dec
+            elif r == centre:
                 _fir_row(y[m], ring, mask, centre, taps)
                 m += 1
                 centre += q_dec

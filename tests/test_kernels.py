@@ -363,14 +363,16 @@ def test_fused_kernels_equal_the_full_record_bit_for_bit(profile):
     half = (taps.size - 1) // 2
     first = -(-half // q)
     n_out = (full.shape[0] - 1 - half) // q - first + 1
-    ref = K.fir_decimate(full, taps.copy(), q, first, n_out)
-    status, _, y_end, dec = K.rk4_decimate(
-        m.y0, m.t0, m.step, m.n_steps, m.par, m.ptab, m.gtab, m.btab,
-        rec_from, taps, q, first, n_out,
-    )  # fmt: skip
-    assert status == K.STATUS_OK
-    assert np.array_equal(dec, ref)
-    assert np.all(np.isfinite(y_end))
+    # blocks of FIR_BLOCK rows and every count of rows left over one by one
+    for n in range(n_out - K.FIR_BLOCK, n_out + 1):
+        ref = K.fir_decimate(full, taps.copy(), q, first, n)
+        status, _, y_end, dec = K.rk4_decimate(
+            m.y0, m.t0, m.step, m.n_steps, m.par, m.ptab, m.gtab, m.btab,
+            rec_from, taps, q, first, n,
+        )  # fmt: skip
+        assert status == K.STATUS_OK
+        assert np.array_equal(dec, ref), n
+        assert np.all(np.isfinite(y_end))
     cols = np.array([14, 16, 15, 17, 0, 21], dtype=np.int64)
     few = np.empty((cols.size, full.shape[0] - 3))
     status, _, _ = K.rk4_channels(
