@@ -14,8 +14,10 @@ ratios of numbers taken in the same run):
   Python function) over ``--ivp-duration`` simulated seconds of the same case;
 * **dataset run**: one run of the bundled ``incipient`` plan (1 s at 10 kHz,
   the same draws every time) through the dataset's binding
-  :func:`synth.dataset.simulate_physics`, warm per-process caches, CPU ms a
-  run (median over ``--per-run`` draws);
+  :func:`synth.dataset.simulate_physics`, CPU ms a run (median over
+  ``--per-run`` draws): *fresh*, the first call of each draw (what a dataset
+  pays: the run's own tables, e.g. its spall's stiffness, are built), and
+  *warm*, the same draw again (those tables cached: the kernel and the sensor);
 * **10 000 runs on 2 workers**: :func:`synth.dataset.generate_dataset` of the
   ``incipient`` plan at two sizes (``--sizes``) on ``--workers`` processes,
   wall time of each; the marginal wall time per run (difference of the two
@@ -52,6 +54,11 @@ GOAL_10K_S = 180.0
 SIM_CASE = dict(speed_rpm=600.0, duration=5.0, fs=10_000.0)
 
 
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages (as ``uptime`` prints them)."""
+    return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
 def median_cpu(fn, repeat: int) -> float:
     """Median CPU seconds of this process over ``repeat`` calls of ``fn``."""
     times = []
@@ -86,19 +93,22 @@ def ivp_rate(duration: float) -> tuple[float, int]:
     return duration / elapsed, sol.nfev
 
 
-def dataset_run_ms(n: int) -> float:
-    """Median CPU ms of one warm incipient-plan run through simulate_physics."""
-    plan = dataclasses.replace(Plan.bundled("incipient"), n_runs=n)
+def dataset_run_ms(n: int) -> tuple[float, float]:
+    """Median CPU ms of one incipient-plan run through simulate_physics.
+
+    Returns (fresh, warm): the first call of each of ``n`` draws (after one
+    warm-up draw: compiled kernels loaded) and the same draw called again.
+    """
+    plan = dataclasses.replace(Plan.bundled("incipient"), n_runs=n + 1)
     specs = draw_runs(plan, seed=2)
-    simulate_physics(specs[0], rng=np.random.default_rng(0))  # warm
-    times = []
-    for spec in specs:
-        rng = np.random.default_rng(spec.seed)
-        simulate_physics(spec, rng=rng)  # this draw's own caches warm
-        t = time.process_time()
-        simulate_physics(spec, rng=np.random.default_rng(spec.seed))
-        times.append(time.process_time() - t)
-    return 1e3 * statistics.median(times)
+    simulate_physics(specs[-1], rng=np.random.default_rng(0))  # kernels loaded
+    fresh, warm = [], []
+    for spec in specs[:-1]:
+        for times in (fresh, warm):
+            t = time.process_time()
+            simulate_physics(spec, rng=np.random.default_rng(spec.seed))
+            times.append(time.process_time() - t)
+    return 1e3 * statistics.median(fresh), 1e3 * statistics.median(warm)
 
 
 def dataset_wall(n: int, workers: int, tmp: Path) -> float:
@@ -124,10 +134,10 @@ def main(argv: list[str] | None = None) -> int:
     if big <= small:
         ap.error("--sizes needs two different dataset sizes")
     print(f"# {' '.join(sys.argv)}")
-    print(f"# {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start")
+    print(f"# {os.cpu_count()} CPUs, load averages {_load()} at start")
     r_sim = simulate_rate(args.repeat)
     r_ivp, nfev = ivp_rate(args.ivp_duration)
-    run_ms = dataset_run_ms(args.per_run)
+    run_fresh, run_warm = dataset_run_ms(args.per_run)
     with tempfile.TemporaryDirectory() as d:
         w_small = dataset_wall(small, args.workers, Path(d))
         w_big = dataset_wall(big, args.workers, Path(d))
@@ -155,8 +165,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{verdict(ratio >= GOAL_IVP_RATIO)} |"
     )
     print(
-        f"| dataset run, incipient plan, 1 s at 10 kHz, warm (median of "
-        f"{args.per_run}, CPU) | {run_ms:.1f} ms | |"
+        f"| dataset run, incipient plan, 1 s at 10 kHz, fresh draw / same draw "
+        f"again (median of {args.per_run}, CPU) | {run_fresh:.1f} ms / "
+        f"{run_warm:.1f} ms | |"
     )
     print(
         f"| generate_dataset, {small} / {big} runs, {args.workers} workers (wall) | "
@@ -170,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{proj / 60:.2f} min | <= {GOAL_10K_S / 60:.0f} min: "
         f"{verdict(proj <= GOAL_10K_S)} |"
     )
-    print(f"# load average {os.getloadavg()[0]:.2f} at end")
+    print(f"# load averages {_load()} at end")
     return 0
 
 

@@ -37,7 +37,12 @@ from scipy.optimize import brentq
 from synth import _kernels as _k
 from synth.dynamics.config import Conditions
 from synth.dynamics.linear import linearised_matrices, natural_frequencies
-from synth.dynamics.model import DynamicModel, prescribed_rotation, run_model
+from synth.dynamics.model import (
+    DynamicModel,
+    prescribed_rotation,
+    run_model,
+    run_model_channels,
+)
 from synth.dynamics.tables import (
     backlash_nodes,
     friction_table,
@@ -567,7 +572,7 @@ def _balance_feed_forward(
     # the nominal drive from that state for the same number of steps: its mean
     # torque by the momentum balance (exact whatever its transient)
     nom = p.copy()
-    seg = run_model(
+    up, dup, dug = run_model_channels(
         dataclasses.replace(
             model,
             par=nom,
@@ -577,8 +582,8 @@ def _balance_feed_forward(
             btab=np.ascontiguousarray(btab if btab.shape[0] == 1 else btab[2 * n_w :]),
         ),
         record_from=0,
-    )
-    up, dup, dug = seg[:, 0], seg[:, 6], seg[:, 7]
+        channels=("u_p", "du_p", "du_g"),
+    )  # the three columns of run_model's record, bit for bit
     mom = p[_k.P_IP] * dup + p[_k.P_RATIO] * p[_k.P_IG] * dug
     td = nom[_k.P_TIN] - nom[_k.P_KC] * up - nom[_k.P_CC] * dup
     td_mean = float((td[:-1].sum() + td[1:].sum()) * 0.5 / n_m)
