@@ -22,7 +22,10 @@ ratios of numbers taken in the same run):
   ``incipient`` plan at two sizes (``--sizes``) on ``--workers`` processes,
   wall time of each; the marginal wall time per run (difference of the two
   over the difference of the sizes: process start-up, imports, kernel loading
-  and the manifest cancel) and the projection 10 000 × marginal.
+  and the manifest cancel) and the projection 10 000 × marginal; the same
+  from CPU time (this process and its workers, ``getrusage``), which a loaded
+  machine inflates much less: 10 000 × marginal CPU / workers is the wall
+  time on that many idle cores.
 
 Goals (issue 13): simulate >= 50 simulated s per s and >= 1 000x the
 solve_ivp reference; 10 000 one-second runs in <= 3 minutes on 2 workers.
@@ -33,6 +36,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import resource
 import statistics
 import sys
 import tempfile
@@ -111,15 +115,22 @@ def dataset_run_ms(n: int) -> tuple[float, float]:
     return 1e3 * statistics.median(fresh), 1e3 * statistics.median(warm)
 
 
-def dataset_wall(n: int, workers: int, tmp: Path) -> float:
-    """Wall seconds of generate_dataset of n incipient-plan runs."""
+def _cpu_with_children() -> float:
+    """CPU seconds of this process and of its finished (reaped) child processes."""
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def dataset_cost(n: int, workers: int, tmp: Path) -> tuple[float, float]:
+    """Wall and CPU seconds (workers included) of generate_dataset of n runs."""
     plan = dataclasses.replace(Plan.bundled("incipient"), n_runs=n, block_size=8)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), _cpu_with_children()
     report = generate_dataset(tmp / f"ds{n}", plan, seed=1, workers=workers)
-    wall = time.perf_counter() - t
+    wall, cpu = time.perf_counter() - t, _cpu_with_children() - c
     if report.n_failed:
         print(f"  ({report.n_failed} of {n} runs failed; they count in the time)")
-    return wall
+    return wall, cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -139,10 +150,13 @@ def main(argv: list[str] | None = None) -> int:
     r_ivp, nfev = ivp_rate(args.ivp_duration)
     run_fresh, run_warm = dataset_run_ms(args.per_run)
     with tempfile.TemporaryDirectory() as d:
-        w_small = dataset_wall(small, args.workers, Path(d))
-        w_big = dataset_wall(big, args.workers, Path(d))
+        w_small, c_small = dataset_cost(small, args.workers, Path(d))
+        w_big, c_big = dataset_cost(big, args.workers, Path(d))
     marginal = (w_big - w_small) / (big - small)
     proj = 10_000 * marginal
+    # CPU time resists load: the workers' CPU per run, spread over idle workers
+    marginal_cpu = (c_big - c_small) / (big - small)
+    proj_cpu = 10_000 * marginal_cpu / args.workers
     ratio = r_sim / r_ivp
 
     def verdict(ok: bool) -> str:
@@ -177,9 +191,19 @@ def main(argv: list[str] | None = None) -> int:
         f"| marginal wall time per run, {args.workers} workers | {1e3 * marginal:.1f} ms | |"
     )
     print(
-        f"| 10 000 one-second runs on {args.workers} workers, projected | "
-        f"{proj / 60:.2f} min | <= {GOAL_10K_S / 60:.0f} min: "
+        f"| 10 000 one-second runs on {args.workers} workers, projected from the "
+        f"wall time | {proj / 60:.2f} min | <= {GOAL_10K_S / 60:.0f} min: "
         f"{verdict(proj <= GOAL_10K_S)} |"
+    )
+    print(
+        f"| generate_dataset, {small} / {big} runs, CPU of all processes | "
+        f"{c_small:.1f} s / {c_big:.1f} s | |"
+    )
+    print(f"| marginal CPU time per run | {1e3 * marginal_cpu:.1f} ms | |")
+    print(
+        f"| 10 000 one-second runs on {args.workers} idle cores, projected from "
+        f"the CPU time | {proj_cpu / 60:.2f} min | <= {GOAL_10K_S / 60:.0f} min: "
+        f"{verdict(proj_cpu <= GOAL_10K_S)} |"
     )
     print(f"# load averages {_load()} at end")
     return 0
