@@ -14,13 +14,18 @@ ratios of numbers taken in the same run):
   Python function) over ``--ivp-duration`` simulated seconds of the same case;
 * **dataset run**: one run of the bundled ``incipient`` plan (1 s at 10 kHz,
   the same draws every time) through the dataset's binding
-  :func:`synth.dataset.simulate_physics`, warm per-process caches, CPU ms a
-  run (median over ``--per-run`` draws);
+  :func:`synth.dataset.simulate_physics`, CPU ms a run (median over
+  ``--per-run`` draws): *fresh*, the first call of each draw (what a dataset
+  pays: the run's own tables, e.g. its spall's stiffness, are built), and
+  *warm*, the same draw again (those tables cached: the kernel and the sensor);
 * **10 000 runs on 2 workers**: :func:`synth.dataset.generate_dataset` of the
   ``incipient`` plan at two sizes (``--sizes``) on ``--workers`` processes,
   wall time of each; the marginal wall time per run (difference of the two
   over the difference of the sizes: process start-up, imports, kernel loading
-  and the manifest cancel) and the projection 10 000 × marginal.
+  and the manifest cancel) and the projection 10 000 × marginal; the same
+  from CPU time (this process and its workers, ``getrusage``), which a loaded
+  machine inflates much less: 10 000 × marginal CPU / workers is the wall
+  time on that many idle cores.
 
 Goals (issue 13): simulate >= 50 simulated s per s and >= 1 000x the
 solve_ivp reference; 10 000 one-second runs in <= 3 minutes on 2 workers.
@@ -31,6 +36,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import resource
 import statistics
 import sys
 import tempfile
@@ -50,6 +56,11 @@ GOAL_SIM_RATE = 50.0
 GOAL_IVP_RATIO = 1_000.0
 GOAL_10K_S = 180.0
 SIM_CASE = dict(speed_rpm=600.0, duration=5.0, fs=10_000.0)
+
+
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages (as ``uptime`` prints them)."""
+    return ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def median_cpu(fn, repeat: int) -> float:
@@ -86,30 +97,40 @@ def ivp_rate(duration: float) -> tuple[float, int]:
     return duration / elapsed, sol.nfev
 
 
-def dataset_run_ms(n: int) -> float:
-    """Median CPU ms of one warm incipient-plan run through simulate_physics."""
-    plan = dataclasses.replace(Plan.bundled("incipient"), n_runs=n)
+def dataset_run_ms(n: int) -> tuple[float, float]:
+    """Median CPU ms of one incipient-plan run through simulate_physics.
+
+    Returns (fresh, warm): the first call of each of ``n`` draws (after one
+    warm-up draw: compiled kernels loaded) and the same draw called again.
+    """
+    plan = dataclasses.replace(Plan.bundled("incipient"), n_runs=n + 1)
     specs = draw_runs(plan, seed=2)
-    simulate_physics(specs[0], rng=np.random.default_rng(0))  # warm
-    times = []
-    for spec in specs:
-        rng = np.random.default_rng(spec.seed)
-        simulate_physics(spec, rng=rng)  # this draw's own caches warm
-        t = time.process_time()
-        simulate_physics(spec, rng=np.random.default_rng(spec.seed))
-        times.append(time.process_time() - t)
-    return 1e3 * statistics.median(times)
+    simulate_physics(specs[-1], rng=np.random.default_rng(0))  # kernels loaded
+    fresh, warm = [], []
+    for spec in specs[:-1]:
+        for times in (fresh, warm):
+            t = time.process_time()
+            simulate_physics(spec, rng=np.random.default_rng(spec.seed))
+            times.append(time.process_time() - t)
+    return 1e3 * statistics.median(fresh), 1e3 * statistics.median(warm)
 
 
-def dataset_wall(n: int, workers: int, tmp: Path) -> float:
-    """Wall seconds of generate_dataset of n incipient-plan runs."""
+def _cpu_with_children() -> float:
+    """CPU seconds of this process and of its finished (reaped) child processes."""
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def dataset_cost(n: int, workers: int, tmp: Path) -> tuple[float, float]:
+    """Wall and CPU seconds (workers included) of generate_dataset of n runs."""
     plan = dataclasses.replace(Plan.bundled("incipient"), n_runs=n, block_size=8)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), _cpu_with_children()
     report = generate_dataset(tmp / f"ds{n}", plan, seed=1, workers=workers)
-    wall = time.perf_counter() - t
+    wall, cpu = time.perf_counter() - t, _cpu_with_children() - c
     if report.n_failed:
         print(f"  ({report.n_failed} of {n} runs failed; they count in the time)")
-    return wall
+    return wall, cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,15 +145,18 @@ def main(argv: list[str] | None = None) -> int:
     if big <= small:
         ap.error("--sizes needs two different dataset sizes")
     print(f"# {' '.join(sys.argv)}")
-    print(f"# {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start")
+    print(f"# {os.cpu_count()} CPUs, load averages {_load()} at start")
     r_sim = simulate_rate(args.repeat)
     r_ivp, nfev = ivp_rate(args.ivp_duration)
-    run_ms = dataset_run_ms(args.per_run)
+    run_fresh, run_warm = dataset_run_ms(args.per_run)
     with tempfile.TemporaryDirectory() as d:
-        w_small = dataset_wall(small, args.workers, Path(d))
-        w_big = dataset_wall(big, args.workers, Path(d))
+        w_small, c_small = dataset_cost(small, args.workers, Path(d))
+        w_big, c_big = dataset_cost(big, args.workers, Path(d))
     marginal = (w_big - w_small) / (big - small)
     proj = 10_000 * marginal
+    # CPU time resists load: the workers' CPU per run, spread over idle workers
+    marginal_cpu = (c_big - c_small) / (big - small)
+    proj_cpu = 10_000 * marginal_cpu / args.workers
     ratio = r_sim / r_ivp
 
     def verdict(ok: bool) -> str:
@@ -155,8 +179,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{verdict(ratio >= GOAL_IVP_RATIO)} |"
     )
     print(
-        f"| dataset run, incipient plan, 1 s at 10 kHz, warm (median of "
-        f"{args.per_run}, CPU) | {run_ms:.1f} ms | |"
+        f"| dataset run, incipient plan, 1 s at 10 kHz, fresh draw / same draw "
+        f"again (median of {args.per_run}, CPU) | {run_fresh:.1f} ms / "
+        f"{run_warm:.1f} ms | |"
     )
     print(
         f"| generate_dataset, {small} / {big} runs, {args.workers} workers (wall) | "
@@ -166,11 +191,21 @@ def main(argv: list[str] | None = None) -> int:
         f"| marginal wall time per run, {args.workers} workers | {1e3 * marginal:.1f} ms | |"
     )
     print(
-        f"| 10 000 one-second runs on {args.workers} workers, projected | "
-        f"{proj / 60:.2f} min | <= {GOAL_10K_S / 60:.0f} min: "
+        f"| 10 000 one-second runs on {args.workers} workers, projected from the "
+        f"wall time | {proj / 60:.2f} min | <= {GOAL_10K_S / 60:.0f} min: "
         f"{verdict(proj <= GOAL_10K_S)} |"
     )
-    print(f"# load average {os.getloadavg()[0]:.2f} at end")
+    print(
+        f"| generate_dataset, {small} / {big} runs, CPU of all processes | "
+        f"{c_small:.1f} s / {c_big:.1f} s | |"
+    )
+    print(f"| marginal CPU time per run | {1e3 * marginal_cpu:.1f} ms | |")
+    print(
+        f"| 10 000 one-second runs on {args.workers} idle cores, projected from "
+        f"the CPU time | {proj_cpu / 60:.2f} min | <= {GOAL_10K_S / 60:.0f} min: "
+        f"{verdict(proj_cpu <= GOAL_10K_S)} |"
+    )
+    print(f"# load averages {_load()} at end")
     return 0
 
 
