@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
@@ -50,25 +51,40 @@ def compiled_rhs(model):
     if contact:  # the flank profiles summed directly (smooth), shares interpolated
         share = model.info["contact_share"]
         share_w = np.hstack([share, share[:, :1]])
-        n_sh = share.shape[1]
         lam = rate / (PAIR.z_pinion * model.par[K.P_W0])
         slots = 2 * np.pi * np.arange(share.shape[0])
+        w0, z = float(model.par[K.P_W0]), float(PAIR.z_pinion)
 
     def f(t, y):
         if contact:
-            th = model.par[K.P_W0] * t
-            x = (th % (2 * np.pi)) * n_sh / (2 * np.pi)
-            i = min(int(x), n_sh - 1)
-            sh = share_w[:, i] + (x - i) * (share_w[:, i + 1] - share_w[:, i])
-            phi = (PAIR.z_pinion * th) % (2 * np.pi)
-            prof = np.sin(np.outer(phi + slots, lam)) @ amps
-            b = b0 - float(sh @ prof)
+            b = _contact_backlash(w0 * t, z, b0, amps, lam, slots, share_w)
         else:
             b = b0 - float(np.dot(amps, np.sin(rate * t))) if amps.size else b0
         K.rhs(t, y, b, model.par, model.ptab, model.gtab, dy, aux)
         return dy.copy()
 
     return f
+
+
+@njit
+def _contact_backlash(th, z, b0, amps, lam, slots, share_w):
+    """b(Θ_p): b0 - Σ_slots share(Θ_p) Σ_k a_k sin(λ_k (z Θ_p + slot)), summed directly.
+
+    Compiled only because solve_ivp calls it ~10^5 times per reference; the
+    same sums as the tables' source, not the tables.
+    """
+    n_sh = share_w.shape[1] - 1
+    x = (th % (2 * np.pi)) * n_sh / (2 * np.pi)
+    i = min(int(x), n_sh - 1)
+    phi = (z * th) % (2 * np.pi)
+    b = b0
+    for s in range(slots.size):
+        sh = share_w[s, i] + (x - i) * (share_w[s, i + 1] - share_w[s, i])
+        prof = 0.0
+        for k in range(lam.size):
+            prof += np.sin((phi + slots[s]) * lam[k]) * amps[k]
+        b -= sh * prof
+    return b
 
 
 def reference(model, t_eval):
