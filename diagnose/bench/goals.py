@@ -87,9 +87,9 @@ def goals(summary: pd.DataFrame, axis: str, ranges: dict[str, float]) -> list[di
             )
         )
     stored = s[(s["condition"] == "stored") & (s["group"] == "all")]
-    sized = stored[
-        np.isfinite(stored.get("size:volume:mae:mean", pd.Series(dtype=float)))
-    ]
+    col = "size:volume:mae:mean"
+    # no sizing column at all when no model was trained (detectors only)
+    sized = stored[np.isfinite(stored[col])] if col in stored else stored.iloc[:0]
     if not sized.empty:
         r = sized.loc[sized["size:volume:mae:mean"].idxmin()]
         v = r["size:volume:mae:mean"] / ranges["volume"]

@@ -353,7 +353,7 @@ def figures(
             )
         ax.set_xticks(x, [c[6:] for c in cols])
         ax.set(
-            xlabel="spall size level (L6 = Table 1)",
+            xlabel="spall size level (L1 smallest; L6 is Table 1 in the default plan)",
             ylabel="detection rate [%]",
             title=f"held-out {axis} cells, stored noise: detection by size",
         )

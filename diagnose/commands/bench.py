@@ -100,6 +100,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _command(args: argparse.Namespace, real: Path | None) -> str:
+    """Return the command line that reproduces this run (every option as parsed)."""
+    words = ["gearspall", "bench", "--data", str(args.data), "--out", str(args.out)]
+    if args.seeds is not None:
+        words += ["--seeds", str(args.seeds)]
+    if args.quick:
+        words.append("--quick")
+    if args.axes is not None:
+        words += ["--axes", ",".join(args.axes)]
+    if args.models is not None:
+        words += ["--models", ",".join(args.models)]
+    if real is not None:
+        words += ["--real", str(real)]
+    if args.no_perturbed:
+        words.append("--no-perturbed")
+    words += ["--workers", str(args.workers)]
+    return shlex.join(words)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark; user errors raise ValueError/OSError (one line, exit 2)."""
     if args.seeds is not None and args.seeds < 1:
@@ -120,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
     from diagnose.bench import run_bench
     from diagnose.bench.leakage import LeakageError
 
-    command = "gearspall bench " + shlex.join(sys.argv[2:] if len(sys.argv) > 2 else [])
+    command = _command(args, real)
     try:
         run_bench(
             args.data,
