@@ -1,7 +1,7 @@
 """Regenerate the figures the README shows, into docs/figures/ (one command).
 
     python benchmarks/readme_figures.py [--out docs/figures] [--detectability DIR]
-        [--steps N]
+        [--bench RESULTS] [--steps N]
 
 1. ``stiffness.png``: healthy vs spalled mesh stiffness of GearPair.paper() with
    Spall.paper() (the paper's Fig. 6), ``gearspall stiffness``'s plot.
@@ -16,8 +16,12 @@
    long for this command: pass ``--detectability DIR``, the output directory of
    that run, and its ``detectability.png`` is copied; without it the figure is
    left as it is.
-5. The benchmark table: written by ``gearspall bench`` itself (its own plots and
-   table); this command does not draw it.
+5. ``bench_*.png``: the plots of ``gearspall bench`` (balanced accuracy vs SNR,
+   detection by size level, predicted vs true volume; docs/benchmark.md). The
+   benchmark itself is too long for this command: pass ``--bench RESULTS``, the
+   ``--out`` directory of that run, and its plots are copied with a ``bench_``
+   prefix; its ``results.md`` holds the tables the README and
+   docs/benchmark.md quote.
 """
 
 from __future__ import annotations
@@ -60,6 +64,14 @@ def bifurcation(out: Path, steps: int) -> None:
     print(f"wrote {out / 'bifurcation_omega.png'}")
 
 
+BENCH_PLOTS = (
+    "balanced_accuracy_vs_snr.png",
+    "detection_by_level.png",
+    "volume_predicted_vs_true.png",
+)
+"""The plots of ``gearspall bench`` copied by ``--bench``."""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write the figures; return the exit status."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -68,7 +80,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--detectability", type=Path, help="output directory of gearspall detectability"
     )
+    p.add_argument("--bench", type=Path, help="output directory of gearspall bench")
     a = p.parse_args(argv)
+    if a.bench is not None and not (a.bench / "results.json").is_file():
+        p.error(
+            f"{a.bench}/results.json not found: give the --out directory of a finished gearspall bench"
+        )
     a.out.mkdir(parents=True, exist_ok=True)
     stiffness(a.out)
     bifurcation(a.out, a.steps)
@@ -83,6 +100,11 @@ def main(argv: list[str] | None = None) -> int:
             )
         shutil.copyfile(src, a.out / "detectability_benchmark.png")
         print(f"copied {src} to {a.out / 'detectability_benchmark.png'}")
+    if a.bench is not None:
+        for name in BENCH_PLOTS:
+            if (a.bench / name).is_file():
+                shutil.copyfile(a.bench / name, a.out / f"bench_{name}")
+                print(f"copied {a.bench / name} to {a.out / f'bench_{name}'}")
     return 0
 
 
