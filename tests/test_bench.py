@@ -179,6 +179,7 @@ def test_quick_bench_writes_every_table_with_its_provenance(quick, bench_data):
     for heading in (
         "## Leakage check",
         "all disjoint",
+        "## Summary",
         "## Held-out speed cells",
         "## SNR sweep",
         "## Perturbed simulator",
@@ -190,6 +191,14 @@ def test_quick_bench_writes_every_table_with_its_provenance(quick, bench_data):
     for png in res["figures"]:
         assert (quick / png).stat().st_size > 10_000
     assert "balanced_accuracy_vs_snr.png" in res["figures"]
+    assert res["elapsed_s"] > 0
+    # the tables are a function of results.json alone: rebuilt, they are the same
+    from diagnose.bench.results import rewrite_markdown
+
+    copy = quick.parent / "rewritten"
+    copy.mkdir(exist_ok=True)
+    shutil.copyfile(quick / "results.json", copy / "results.json")
+    assert rewrite_markdown(copy).read_text() == md
 
 
 def test_a_detector_fitted_on_test_runs_fails_the_leakage_check(

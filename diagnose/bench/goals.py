@@ -72,16 +72,18 @@ def goals(summary: pd.DataFrame, axis: str, ranges: dict[str, float]) -> list[di
                 v >= floor,
             )
         )
-    snr = s[s["condition"].isin(["snr=-4", "snr=-2", "snr=0"])]
+    snr = s[s["condition"].str.startswith("snr=")]
+    snr = snr[[float(c[4:]) <= 0.0 for c in snr["condition"]]]
     if not snr.empty and "cnn" in set(snr["method"]):
+        shown = sorted({float(c[4:]) for c in snr["condition"]})
         by = snr.groupby("method")["balanced_accuracy:mean"].mean()
         others = by.drop("cnn")
         gap = float(by["cnn"] - others.max()) if len(others) else math.nan
         out.append(
             _goal(
                 "CNN ≥ 5 points above every other method at SNR ≤ 0 dB",
-                f"{100 * gap:+.1f} points vs {others.idxmax()} (mean over "
-                "-4, -2, 0 dB)",
+                f"{100 * gap:+.1f} points vs {others.idxmax()} (balanced "
+                f"accuracy, mean over {', '.join(f'{t:g}' for t in shown)} dB)",
                 gap,
                 gap >= 0.05,
             )
@@ -158,7 +160,17 @@ def extra_goals(result: dict[str, Any]) -> list[dict]:
     real = result.get("real")
     if real:
         v = [x for x in real["verdicts"] if "error" not in x]
-        if v:
+        if not v:
+            out.append(
+                _goal(
+                    "SpectraQuest (a): physics verdict right at every load",
+                    "not evaluated (the recordings are too short for the "
+                    "verdict's baseline; see Real recordings)",
+                    math.nan,
+                    False,
+                )
+            )
+        else:
             ok = sum((not x["healthy_flagged"]) and x["broken_flagged"] for x in v)
             out.append(
                 _goal(

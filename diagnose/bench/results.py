@@ -172,6 +172,69 @@ AXIS_TITLES = {
 }
 
 
+def headline_table(summary: pd.DataFrame, snr_axis: str) -> list[str]:
+    """Return the one-table summary: balanced accuracy [%] by method and held-out axis.
+
+    Each cell is the balanced accuracy on all size levels, then on the
+    healthy runs and the spalls at or above Table 1's size, at the stored
+    noise on every held-out test run of the axis (mean over seeds); the last
+    columns are the SNR sweep's lowest and 0 dB levels (spalls ≥ Table 1).
+    """
+    if summary.empty:
+        return []
+    st = summary[(summary["condition"] == "stored") & (summary["group"] == "all")]
+    axes = [a for a in AXIS_TITLES if a in set(st["axis"])]
+    snr = summary[
+        (summary["axis"] == snr_axis) & summary["condition"].str.startswith("snr=")
+    ]
+    levels = sorted({float(c[4:]) for c in snr["condition"]})
+    shown = sorted({t for t in (*levels[:1], 0.0) if t in levels})
+
+    def cell(r: pd.DataFrame) -> str:
+        if r.empty:
+            return "–"
+        a = r.iloc[0].get("balanced_accuracy:mean", math.nan)
+        b = r.iloc[0].get("balanced_accuracy_table1:mean", math.nan)
+        fmt = [f"{100 * v:.0f}" if np.isfinite(v) else "–" for v in (a, b)]
+        return " / ".join(fmt)
+
+    body = []
+    for m in dict.fromkeys(st["method"]):
+        row = [m]
+        row += [cell(st[(st["axis"] == a) & (st["method"] == m)]) for a in axes]
+        for t in shown:
+            r = snr[(snr["condition"] == f"snr={t:g}") & (snr["method"] == m)]
+            v = r.iloc[0]["balanced_accuracy_table1:mean"] if len(r) else math.nan
+            row.append(f"{100 * v:.0f}" if np.isfinite(v) else "–")
+        body.append(row)
+    header = ["method", *(AXIS_SHORT[a] for a in axes)]
+    header += [f"{snr_axis}, {t:g} dB, ≥ Table 1" for t in shown]
+    return _table(header, body)
+
+
+AXIS_SHORT = {
+    "speed": "held-out speeds",
+    "cell": "held-out cells",
+    "spall_size": "held-out sizes",
+    "machine": "held-out machines",
+}
+"""Column names of :func:`headline_table`."""
+
+
+def rewrite_markdown(results_dir: str | Path) -> Path:
+    """Rewrite ``results.md`` of a finished run from its ``results.json``.
+
+    For a run made by an older version of this module: the tables are
+    recomputed from the stored per-seed rows, nothing is re-scored.
+    """
+    import json
+
+    d = Path(results_dir)
+    result = json.loads((d / "results.json").read_text())
+    (d / "results.md").write_text(markdown(result, summarise(result["rows"])))
+    return d / "results.md"
+
+
 def markdown(result: dict[str, Any], summary: pd.DataFrame) -> str:
     """Return ``results.md``."""
     cfg = result["config"]
@@ -189,6 +252,16 @@ def markdown(result: dict[str, Any], summary: pd.DataFrame) -> str:
         "`docs/benchmark.md` explains every column.",
         "",
     ]
+    if result.get("elapsed_s") is not None:
+        mach = result.get("machine", {})
+        load = mach.get("load_average") or [math.nan]
+        lines += [
+            f"Wall time {result['elapsed_s'] / 60:.1f} min on {mach.get('cpus')} "
+            f"CPUs (load average {load[-1]:.1f} over the last 15 min at the end; "
+            "models and feature caches of an earlier run into the same "
+            "directory are reused, which shortens it).",
+            "",
+        ]
     leak = result["leakage"]
     bad = [r for r in leak if not r["ok"]]
     lines += [
@@ -210,6 +283,19 @@ def markdown(result: dict[str, Any], summary: pd.DataFrame) -> str:
     ]
     if summary.empty:
         return "\n".join(lines) + "\n"
+    head = headline_table(summary, cfg["snr_axis"])
+    if head:
+        lines += [
+            "## Summary",
+            "",
+            "Balanced accuracy [%] at the stored noise, all size levels / "
+            "healthy and spalls ≥ Table 1's size, every held-out test run of "
+            "each axis, mean over seeds; the last columns re-noise the "
+            f"{cfg['snr_axis']} axis's test runs (sections below):",
+            "",
+            *head,
+            "",
+        ]
     for axis, title in AXIS_TITLES.items():
         s = summary[(summary["axis"] == axis) & (summary["condition"] == "stored")]
         if axis in result["notes"].get("skipped_axes", {}):

@@ -14,6 +14,7 @@ import json
 import math
 import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -150,6 +151,7 @@ def run_bench(
     from diagnose.models.config import manifest_hash, package_versions
     from synth.dataset import open_dataset
 
+    started = time.perf_counter()
     if seeds is None:
         seeds = QUICK["seeds"] if quick else 5
     seed_list = tuple(range(seeds)) if isinstance(seeds, int) else tuple(seeds)
@@ -253,6 +255,8 @@ def run_bench(
     if "rf" in cfg.models and cfg.snr_axis in cfg.axes:
         vol = _volume_points(ds, res, cfg.snr_axis, seed_list[0])
     result["figures"] = figures(result, summary, res, vol)
+    result["elapsed_s"] = time.perf_counter() - started
+    result["machine"] = {"cpus": os.cpu_count(), "load_average": os.getloadavg()}
     _write(res / "results.json", json.dumps(_json(result), indent=1) + "\n")
     _write(res / "results.md", markdown(result, summary))
     if not all(r["ok"] for r in leakage):
