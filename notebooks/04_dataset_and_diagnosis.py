@@ -161,6 +161,34 @@ print(results["rf"]["runs"])
 print(table.to_string(index=False))
 
 # %% [markdown]
-# ## The benchmark
-# The benchmark table (`gearspall bench`, every model on the benchmark plan's
-# held-out axes) follows in this section.
+# ## The benchmark table
+# `gearspall bench` scores the physics detector, the single indicators with a
+# threshold and the trained models on the same held-out runs, seed by seed,
+# with a leakage check (`docs/benchmark.md`). Here it runs on this notebook's
+# dataset, the held-out speed axis only: one seed and the random forest at the
+# small size, five seeds and the random forest and the CNN at the full size.
+# Its numbers on 48 runs show how the table reads, not what the methods can
+# do; the benchmark plan's results are in `docs/benchmark.md`.
+
+# %%
+from IPython.display import Image, Markdown, display
+
+from diagnose.bench import run_bench
+
+bench_out = OUT / "bench"
+run_bench(
+    data_dir,
+    bench_out,
+    seeds=1 if SMALL else 5,
+    quick=True,
+    axes=("speed",),
+    models=("rf",) if SMALL else ("rf", "cnn"),
+    workers=WORKERS,
+    perturbed=False,
+    real=None,
+    command="notebook 04",
+)
+md = (bench_out / "results.md").read_text()
+# the leakage check and the held-out speed table: the first three sections
+display(Markdown("\n## ".join(md.split("\n## ")[:3])))
+display(Image(filename=str(bench_out / "balanced_accuracy_vs_snr.png")))
