@@ -11,6 +11,12 @@ labels and signal hashes of a 4-run dataset, and the ``analyze`` JSON of a fixed
 recording. ``tests/test_golden.py`` compares the code with them. A change that
 alters a golden file is reviewed as a diff and committed on its own, with the
 difference stated.
+
+``platform.json`` records the machine the files were written on
+(:func:`platform_fingerprint`): the response is bit-for-bit only on the same
+CPU, C library and numerical libraries (libm and BLAS pick CPU-specific code
+paths whose last-ulp differences the dynamics carry along), so the test is
+exact there and within a stated tolerance elsewhere.
 """
 
 from __future__ import annotations
@@ -147,6 +153,33 @@ def analyze_golden() -> dict[str, Any]:
     return json.loads(json.dumps(result, allow_nan=False))
 
 
+def platform_fingerprint() -> dict[str, str]:
+    """Return what decides the last bits of the results: CPU, C library, versions."""
+    import platform
+    from importlib.metadata import version
+
+    cpu = platform.processor()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    out = {
+        "machine": platform.machine(),
+        "cpu": cpu,
+        "libc": " ".join(platform.libc_ver()),
+        "python": platform.python_version(),
+    }
+    for pkg in ("numpy", "scipy", "numba"):
+        out[pkg] = version(pkg)
+    return out
+
+
+PLATFORM = HERE / "platform.json"
+"""The fingerprint of the machine that wrote the golden files."""
+
 GOLDEN = {
     "stiffness.json": stiffness_golden,
     "response.json": response_golden,
@@ -173,6 +206,8 @@ def main(argv: list[str] | None = None) -> int:
         path = HERE / name
         path.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
         print(f"wrote {path.relative_to(Path.cwd())}")
+    PLATFORM.write_text(json.dumps(platform_fingerprint(), indent=1) + "\n")
+    print(f"wrote {PLATFORM.relative_to(Path.cwd())}")
     return 0
 
 
