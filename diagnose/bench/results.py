@@ -395,6 +395,10 @@ def figures(
 
     written = []
     axis = result["config"]["snr_axis"]
+    # one colour per method over every plot (more methods than a 10-colour cycle)
+    names = list(dict.fromkeys(summary["method"])) if not summary.empty else []
+    cmap = plt.get_cmap("tab20")
+    colour = {m: cmap(i % 20) for i, m in enumerate(names)}
     s = summary[(summary["axis"] == axis) & summary["condition"].str.startswith("snr=")]
     if not s.empty:
         fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
@@ -410,7 +414,9 @@ def figures(
                 y = 100 * g[f"{key}:mean"].to_numpy()[o]
                 e = 100 * np.nan_to_num(g[f"{key}:std"].to_numpy()[o])
                 style = "-o" if not m.startswith("indicator") else ":."
-                ax.errorbar(t[o], y, yerr=e, fmt=style, capsize=2, label=m, ms=4)
+                ax.errorbar(
+                    t[o], y, yerr=e, fmt=style, capsize=2, label=m, ms=4, c=colour[m]
+                )
             ax.axhline(50, color="0.6", lw=0.8)
             ax.set(xlabel="SNR [dB]", title=f"held-out {axis} cells: {title}")
             ax.grid(alpha=0.3)
@@ -431,16 +437,25 @@ def figures(
     cols = sorted(cols, key=lambda c: int(c[7:]))
     if not s.empty and cols:
         fig, ax = plt.subplots(figsize=(8, 4.2))
+        # the healthy runs' flag rate first: a detection rate reads against it
+        cols = ["false_alarm", *cols]
         x = np.arange(len(cols))
         for _, r in s.iterrows():
             style = "-o" if not r["method"].startswith("indicator") else ":."
             ax.plot(
-                x, [100 * r[f"{c}:mean"] for c in cols], style, label=r["method"], ms=4
+                x,
+                [100 * r[f"{c}:mean"] for c in cols],
+                style,
+                label=r["method"],
+                ms=4,
+                c=colour[r["method"]],
             )
-        ax.set_xticks(x, [c[6:] for c in cols])
+        ax.axvline(0.5, color="0.6", lw=0.8)
+        ax.set_xticks(x, ["healthy", *(c[6:] for c in cols[1:])])
         ax.set(
-            xlabel="spall size level (L1 smallest; L6 is Table 1 in the default plan)",
-            ylabel="detection rate [%]",
+            xlabel="healthy runs (false alarms), then spall size level (L1 smallest;"
+            " L6 is Table 1 in the default plan)",
+            ylabel="runs flagged [%]",
             title=f"held-out {axis} cells, stored noise: detection by size",
         )
         ax.grid(alpha=0.3)
