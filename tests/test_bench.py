@@ -103,6 +103,15 @@ def test_leakage_check_flags_shared_runs_and_shared_machines():
     assert rows[2]["shared_runs"] == 0
 
 
+def test_a_real_folder_without_recordings_is_refused_before_any_work(tmp_path):
+    from diagnose.bench import run_bench
+
+    (tmp_path / "h30hz0.csv").write_text("a1,a2,a3,a4\n0,0,0,0\n")  # one file only
+    with pytest.raises(ValueError, match="no SpectraQuest recordings"):
+        run_bench(tmp_path / "no_dataset", tmp_path / "out", real=tmp_path)
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.fixture(scope="module")
 def bench_data(tmp_path_factory):
     return make_bench_dataset(tmp_path_factory.mktemp("bench") / "ds")

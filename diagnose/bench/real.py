@@ -56,6 +56,24 @@ def _files(directory: Path) -> dict[tuple[str, int], Path]:
     return out
 
 
+def check_directory(directory: Path) -> None:
+    """Refuse a ``--real`` folder without the recordings the tables need (one line).
+
+    Raises
+    ------
+    ValueError
+        Fewer than two loads with both a healthy and a broken recording.
+    """
+    files = _files(Path(directory))
+    loads = {ld for k, ld in files if ("h", ld) in files and ("b", ld) in files}
+    if len(loads) < 2:
+        raise ValueError(
+            f"--real {directory}: no SpectraQuest recordings to compare "
+            "(h30hzL.csv[.gz] and b30hzL.csv[.gz] at two or more loads L); give "
+            "the folder that holds them, or leave --real out"
+        )
+
+
 def _segments(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Cut (n_channels, n) into (n_seg, n_channels, SEGMENT)."""
     k = x.shape[1] // SEGMENT

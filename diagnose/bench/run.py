@@ -160,6 +160,10 @@ def run_bench(
     bad = [a for a in axes if a not in AXES]
     if bad:
         raise ValueError(f"unknown axis {bad[0]!r}; choose from {', '.join(AXES)}")
+    if real is not None:  # before any work: a wrong folder would be found at the end
+        from diagnose.bench.real import check_directory
+
+        check_directory(Path(real))
     if not Path(data).exists():
         raise OSError(f"--data {data}: no such dataset directory")
     ds = open_dataset(data)
