@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +73,23 @@ def check_directory(directory: Path) -> None:
             "(h30hzL.csv[.gz] and b30hzL.csv[.gz] at two or more loads L); give "
             "the folder that holds them, or leave --real out"
         )
+
+
+def _by_load(
+    rows: list[dict[str, Any]], loads: list[int], cell: Callable[[dict], str]
+) -> list[str]:
+    """Markdown table: one row per method, one column per held-out load."""
+    from diagnose.bench.results import _table
+
+    body = [
+        [m]
+        + [
+            cell(next(r for r in rows if r["method"] == m and r["load"] == ld))
+            for ld in loads
+        ]
+        for m in dict.fromkeys(r["method"] for r in rows)
+    ]
+    return _table(["method", *(f"{ld} %" for ld in loads)], body)
 
 
 def _segments(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -310,30 +328,20 @@ def _markdown(verdicts, rows_a, rows_b, rows_c, nseg) -> list[str]:
         "healthy segments: AUROC / detected / false alarms per held-out load:",
         "",
     ]
-    body = []
-    for m in dict.fromkeys(r["method"] for r in rows_a):
-        cells = [m]
-        for ld in loads:
-            r = next(x for x in rows_a if x["method"] == m and x["load"] == ld)
-            cells.append(
-                f"{r['auroc']:.2f} / {r['detected']:.0%} / {r['false_alarm']:.0%}"
-            )
-        body.append(cells)
-    out += _table(["method", *(f"{ld} %" for ld in loads)], body)
+    out += _by_load(
+        rows_a,
+        loads,
+        lambda r: f"{r['auroc']:.2f} / {r['detected']:.0%} / {r['false_alarm']:.0%}",
+    )
     out += [
         "",
         "(b) Classical pipelines trained on the other loads' segments (healthy "
         "and broken): AUROC / balanced accuracy per held-out load:",
         "",
     ]
-    body = []
-    for m in dict.fromkeys(r["method"] for r in rows_b):
-        cells = [m]
-        for ld in loads:
-            r = next(x for x in rows_b if x["method"] == m and x["load"] == ld)
-            cells.append(f"{r['auroc']:.2f} / {r['balanced_accuracy']:.0%}")
-        body.append(cells)
-    out += _table(["method", *(f"{ld} %" for ld in loads)], body)
+    out += _by_load(
+        rows_b, loads, lambda r: f"{r['auroc']:.2f} / {r['balanced_accuracy']:.0%}"
+    )
     out += [
         "",
         "(c) Sim-to-real: the random forest trained on simulated runs only; "
