@@ -94,6 +94,62 @@ def _volume_points(ds: Any, out: Path, axis: str, seed: int) -> Any:
     return true, pred.size[:, 3]
 
 
+def _perturbed_set(
+    ds: Any, res: Path, n_runs: int, cfg: BenchConfig, progress: bool
+) -> tuple[Any, str]:
+    """Return the perturbed-simulator test set (or None) and its note."""
+    from diagnose.bench.perturbed import perturbed_dataset
+
+    pert = perturbed_dataset(
+        ds,
+        res / "perturbed_data",
+        n_runs=n_runs,
+        seed=int(ds.manifest.get("seed") or 0) + 10_007,
+        workers=cfg.workers,
+        progress=progress,
+    )
+    note = (
+        "Not evaluated: the dataset was not made by the physics simulator."
+        if pert is None
+        else f"{len(pert.usable())} runs of the training plan with supports, "
+        "transfer path and flank surface drawn outside the training ranges "
+        "(`diagnose/bench/perturbed.py`), scored by the "
+        f"{cfg.snr_axis}-axis methods, thresholds and models as trained."
+    )
+    return pert, note
+
+
+def _provenance(ds: Any, cfg: BenchConfig, quick: bool, command: str) -> dict:
+    """Return what results.json records of the run: command, config, data, versions."""
+    from diagnose.models.config import manifest_hash, package_versions
+
+    return {
+        "command": command,
+        "config": {
+            "seeds": list(cfg.seeds),
+            "quick": quick,
+            "axes": list(cfg.axes),
+            "models": list(cfg.models),
+            "snr_levels": list(cfg.snr_levels),
+            "snr_axis": cfg.snr_axis,
+            "false_alarm": cfg.false_alarm,
+            "epochs": cfg.epochs,
+            "trees": cfg.trees,
+            "noise_seed": cfg.noise_seed,
+        },
+        "dataset": {
+            "url": str(ds.url),
+            "manifest_sha256": manifest_hash(ds.manifest),
+            "n_runs": len(ds),
+            "n_usable": len(ds.usable()),
+            "seed": ds.manifest.get("seed"),
+        },
+        "versions": package_versions(
+            ("numpy", "scipy", "scikit-learn", "pandas", "zarr", "torch", "gearspall")
+        ),
+    }
+
+
 def run_bench(
     data: str | os.PathLike[str],
     out: str | os.PathLike[str],
@@ -148,7 +204,6 @@ def run_bench(
         A method was scored on runs or machines it read while fitting (the
         results are written first, marked).
     """
-    from diagnose.models.config import manifest_hash, package_versions
     from synth.dataset import open_dataset
 
     started = time.perf_counter()
@@ -190,54 +245,14 @@ def run_bench(
     notes: dict[str, Any] = {}
     pert = None
     if perturbed:
-        from diagnose.bench.perturbed import perturbed_dataset
-
-        n_pert = q.get("perturbed_runs", 96)
-        pert = perturbed_dataset(
-            ds,
-            res / "perturbed_data",
-            n_runs=n_pert,
-            seed=int(ds.manifest.get("seed") or 0) + 10_007,
-            workers=workers,
-            progress=progress,
-        )
-        notes["perturbed"] = (
-            "Not evaluated: the dataset was not made by the physics simulator."
-            if pert is None
-            else f"{len(pert.usable())} runs of the training plan with supports, "
-            "transfer path and flank surface drawn outside the training ranges "
-            "(`diagnose/bench/perturbed.py`), scored by the "
-            f"{cfg.snr_axis}-axis methods, thresholds and models as trained."
+        pert, notes["perturbed"] = _perturbed_set(
+            ds, res, q.get("perturbed_runs", 96), cfg, progress
         )
     rows, fits, pnotes = run_protocol(ds, cfg, res, perturbed=pert, progress=progress)
     notes |= pnotes
     leakage = check_leakage(fits, ds.labels)
     summary = summarise(rows)
-    versions = package_versions(
-        ("numpy", "scipy", "scikit-learn", "pandas", "zarr", "torch", "gearspall")
-    )
-    result: dict[str, Any] = {
-        "command": command,
-        "config": {
-            "seeds": list(seed_list),
-            "quick": quick,
-            "axes": list(cfg.axes),
-            "models": list(cfg.models),
-            "snr_levels": list(cfg.snr_levels),
-            "snr_axis": cfg.snr_axis,
-            "false_alarm": cfg.false_alarm,
-            "epochs": cfg.epochs,
-            "trees": cfg.trees,
-            "noise_seed": cfg.noise_seed,
-        },
-        "dataset": {
-            "url": str(ds.url),
-            "manifest_sha256": manifest_hash(ds.manifest),
-            "n_runs": len(ds),
-            "n_usable": len(ds.usable()),
-            "seed": ds.manifest.get("seed"),
-        },
-        "versions": versions,
+    result = _provenance(ds, cfg, quick, command) | {
         "notes": notes,
         "leakage": leakage,
     }
