@@ -2,6 +2,7 @@
 
     python benchmarks/spectraquest_lolo.py [--data DIR] [--channels a1 a2 a3 a4]
         [--loads 0 50 90] [--alpha 0.01] [--segment S] [--write docs/recording_verdict_table.md]
+    python benchmarks/spectraquest_lolo.py --segments 0.95 1.0 1.0125 1.05 1.1 1.2
 
 For each held-out load L and channel: the baseline is the healthy recordings of
 the *other* loads (whole files, one record each, random-effects model); the
@@ -12,6 +13,11 @@ tests/test_spectraquest.py). Prints one Markdown table row per (channel, load):
 the band each verdict used, its normal score u against the threshold, the
 baseline's size and the verdict. Nothing here is tuned to the outcome: the
 settings are the defaults of ``gearspall analyze --baseline``.
+
+With ``--segments`` the whole protocol is repeated at each segment length and
+one row per length is printed instead (the broken records' u per load, the
+largest healthy u, the verdicts correct): how much the verdict depends on a
+choice that has nothing to do with the fault (docs/recording_verdict.md).
 """
 
 from __future__ import annotations
@@ -86,6 +92,34 @@ def table(rows) -> str:
     return head + "\n".join(lines) + "\n"
 
 
+def sweep_table(data: Path, channels, loads, alpha: float, segments) -> str:
+    """One row per segment length: broken u per load, largest healthy u, correct."""
+    head = (
+        "| channel | segment [s] | "
+        + " | ".join(f"{load} % broken u" for load in loads)
+        + " | largest healthy u | thresholds | verdicts correct |\n"
+        + "|---" * (len(loads) + 5)
+        + "|\n"
+    )
+    lines = []
+    for seg in segments:
+        rows = lolo(data, channels, loads, alpha, seg)
+        for ch in channels:
+            mine = [r for r in rows if r[0] == ch]
+            ph = [r[2]["shafts"]["pinion"] for r in mine]
+            pb = [r[3]["shafts"]["pinion"] for r in mine]
+            worst = max(range(len(ph)), key=lambda i: ph[i]["u"])
+            thr = [v["threshold_u"] for v in ph + pb]
+            correct = sum(not v["fault"] for v in ph) + sum(v["fault"] for v in pb)
+            lines.append(
+                f"| {ch} | {mine[0][4].segment_s:.5g} | "
+                + " | ".join(f"{v['u']:.2f}" for v in pb)
+                + f" | {ph[worst]['u']:.2f} ({mine[worst][1]} %) | "
+                f"{min(thr):.2f}-{max(thr):.2f} | {correct}/{2 * len(mine)} |"
+            )
+    return head + "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--data", type=Path, default=DATA)
@@ -93,12 +127,22 @@ def main(argv=None) -> int:
     p.add_argument("--loads", nargs="+", type=int, default=[0, 50, 90])
     p.add_argument("--alpha", type=float, default=0.01)
     p.add_argument("--segment", type=float, default=None, help="segment length [s]")
+    p.add_argument(
+        "--segments", type=float, nargs="+", help="sweep these segment lengths [s]"
+    )
     p.add_argument("--write", type=Path, help="also write the table to this file")
     a = p.parse_args(argv)
     if not a.data.is_dir():
         print(f"no SpectraQuest data at {a.data}: give --data DIR", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
+    if a.segments:
+        text = sweep_table(a.data, a.channels, a.loads, a.alpha, a.segments)
+        text += f"\nalpha {a.alpha:g} per record; {time.perf_counter() - t0:.0f} s\n"
+        print(text)
+        if a.write:
+            a.write.write_text(text)
+        return 0
     rows = lolo(a.data, a.channels, a.loads, a.alpha, a.segment)
     text = table(rows)
     correct = sum(
