@@ -70,8 +70,13 @@ from synth.geometry import (
     trochoid_point,
 )
 from synth.params import GearGeometry, GearPair, Spall, check_spall_contact
+from synth.spall import (
+    SectionProperties,
+    ellipsoid_centre,
+    section_centres,
+    section_properties,
+)
 from synth.spall import contact_length as spall_contact_length
-from synth.spall import ellipsoid_centre, section_centres, section_properties
 
 __all__ = [
     "SAINSOT_COEFFICIENTS",
@@ -333,8 +338,23 @@ def _spall_extent(
     return float(x0), float(x1)
 
 
+@dataclass(frozen=True, slots=True)
+class _SpallSections:
+    """The spalled and healthy sections on the spall's nodes (before cumulation)."""
+
+    x: NDArray[np.float64]
+    centre: tuple[float, float]
+    healthy: SectionProperties
+    spalled: SectionProperties
+
+
 @lru_cache(maxsize=256)
-def _spall_tables(g: GearGeometry, spall: Spall) -> _SpallTables:
+def _spall_sections(g: GearGeometry, spall: Spall) -> _SpallSections:
+    """Sections the ellipsoid cuts: what :func:`check_spall_fits` needs (cached).
+
+    Raises ``ValueError`` if the spall misses the tooth, reaches the root fillet
+    or cuts a section through.
+    """
     t = _tooth_tables(g)
     xi_all, _ = involute_point(g, t.alpha)
     y_start = float(flank_half_thickness(g, np.array([spall.x_start]))[0])
@@ -353,6 +373,14 @@ def _spall_tables(g: GearGeometry, spall: Spall) -> _SpallTables:
         raise ValueError(
             "the spall cuts through the whole tooth section; make it smaller"
         )
+    return _SpallSections(x, centre, healthy, sp)
+
+
+@lru_cache(maxsize=256)
+def _spall_tables(g: GearGeometry, spall: Spall) -> _SpallTables:
+    t = _tooth_tables(g)
+    sec = _spall_sections(g, spall)
+    x, healthy, sp = sec.x, sec.healthy, sec.spalled
     ones = np.ones_like(x)
     delta = _cumulate(
         x,
@@ -362,7 +390,7 @@ def _spall_tables(g: GearGeometry, spall: Spall) -> _SpallTables:
         1.0 / sp.area - 1.0 / healthy.area,
         t.x_root,
     )
-    return _SpallTables(x, delta, centre, float(sp.contact_length.min()))
+    return _SpallTables(x, delta, sec.centre, float(sp.contact_length.min()))
 
 
 def tooth_compliances(
@@ -563,8 +591,10 @@ def check_spall_fits(pair: GearPair, spall: Spall) -> None:
             f"(tip at x = {x_hi * 1e3:.4g} mm); the ellipsoid is cut off at the tip",
             stacklevel=3,
         )
-    st = _spall_tables(pair.pinion, spall)  # raises if the section is cut through
-    if st.min_footprint_length <= 0.01 * pair.face_width:
+    # raises if the section is cut through; the cumulated integrals (what the
+    # compliance needs, not this check) are left to the first that needs them
+    sec = _spall_sections(pair.pinion, spall)
+    if float(sec.spalled.contact_length.min()) <= 0.01 * pair.face_width:
         why = (
             f" (with placement 'chord' its {math.degrees(spall.angle):.3g} deg chord "
             "dives into the convex flank; 'flank' placement avoids that)"
