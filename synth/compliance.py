@@ -340,11 +340,11 @@ def _spall_extent(
 
 @dataclass(frozen=True, slots=True)
 class _SpallSections:
-    """The spalled and healthy sections on the spall's nodes (before cumulation)."""
+    """The spalled sections on the spall's nodes (before any cumulation)."""
 
     x: NDArray[np.float64]
+    half_thickness: NDArray[np.float64]  # healthy flank half thickness at x [m]
     centre: tuple[float, float]
-    healthy: SectionProperties
     spalled: SectionProperties
 
 
@@ -367,20 +367,20 @@ def _spall_sections(g: GearGeometry, spall: Spall) -> _SpallSections:
     )  # clustered at the ends
     x = x0 + (x1 - x0) * u
     h = flank_half_thickness(g, x)
-    healthy = section_properties(None, x, h, g.face_width)
     sp = section_properties(spall, x, h, g.face_width, centre=centre)
     if np.any(sp.area <= 0) or np.any(sp.second_moment <= 0):
         raise ValueError(
             "the spall cuts through the whole tooth section; make it smaller"
         )
-    return _SpallSections(x, centre, healthy, sp)
+    return _SpallSections(x, h, centre, sp)
 
 
 @lru_cache(maxsize=256)
 def _spall_tables(g: GearGeometry, spall: Spall) -> _SpallTables:
     t = _tooth_tables(g)
     sec = _spall_sections(g, spall)
-    x, healthy, sp = sec.x, sec.healthy, sec.spalled
+    x, sp = sec.x, sec.spalled
+    healthy = section_properties(None, x, sec.half_thickness, g.face_width)
     ones = np.ones_like(x)
     delta = _cumulate(
         x,
