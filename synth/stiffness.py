@@ -307,7 +307,20 @@ def contact_slots(
         Contact position s from N1 [m]; NaN out of contact.
     tooth : ndarray of int, shape (max_pairs, n)
         Pinion tooth in the slot; -1 out of contact.
+
+    Notes
+    -----
+    Built once per pair and grid in a process (a dataset worker's runs share
+    them); each call returns its own copies.
     """
+    angle, s, tooth = _contact_slots(pair, samples_per_mesh)
+    return angle.copy(), s.copy(), tooth.copy()
+
+
+@lru_cache(maxsize=16)
+def _contact_slots(
+    pair: GearPair, samples_per_mesh: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
     z = pair.z_pinion
     n = z * samples_per_mesh
     angle = np.arange(n) * (2 * np.pi / n)
