@@ -15,9 +15,11 @@ ratios of numbers taken in the same run):
 * **dataset run**: one run of the bundled ``incipient`` plan (1 s at 10 kHz,
   the same draws every time) through the dataset's binding
   :func:`synth.dataset.simulate_physics`, CPU ms a run (median over
-  ``--per-run`` draws): *fresh*, the first call of each draw (what a dataset
-  pays: the run's own tables, e.g. its spall's stiffness, are built), and
-  *warm*, the same draw again (those tables cached: the kernel and the sensor);
+  ``--per-run`` draws): *as a worker*, the first call of each draw with the
+  spall tables the draw built in this process forgotten (what a dataset worker
+  pays: the draw ran in the driver, so the run's own tables, e.g. its spall's
+  sections and stiffness, are built), and *warm*, the same draw again (those
+  tables cached: the kernel and the sensor);
 * **10 000 runs on 2 workers**: :func:`synth.dataset.generate_dataset` of the
   ``incipient`` plan at two sizes (``--sizes``) on ``--workers`` processes,
   wall time of each; the marginal wall time per run (difference of the two
@@ -48,6 +50,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from synth import compliance
 from synth.dataset import Plan, draw_runs, generate_dataset, simulate_physics
 from synth.dynamics import build_model, simulate
 from synth.params import GearPair, Spall
@@ -97,17 +100,32 @@ def ivp_rate(duration: float) -> tuple[float, int]:
     return duration / elapsed, sol.nfev
 
 
+def _forget_spall_tables() -> None:
+    """Empty the per-spall caches that the plan's draw fills in this process.
+
+    A dataset's draw runs in the driver, so a worker's caches never hold the
+    sections of the spalls it simulates (private caches of synth.compliance;
+    ``_spall_sections`` exists from perf3 on, ``_spall_tables`` before too).
+    """
+    for name in ("_spall_sections", "_spall_tables"):
+        cache = getattr(compliance, name, None)
+        if cache is not None:
+            cache.cache_clear()
+
+
 def dataset_run_ms(n: int) -> tuple[float, float]:
     """Median CPU ms of one incipient-plan run through simulate_physics.
 
-    Returns (fresh, warm): the first call of each of ``n`` draws (after one
-    warm-up draw: compiled kernels loaded) and the same draw called again.
+    Returns (as a worker, warm): the first call of each of ``n`` draws (after
+    one warm-up draw: compiled kernels loaded) with the draw's spall tables
+    forgotten (:func:`_forget_spall_tables`), and the same draw called again.
     """
     plan = dataclasses.replace(Plan.bundled("incipient"), n_runs=n + 1)
     specs = draw_runs(plan, seed=2)
     simulate_physics(specs[-1], rng=np.random.default_rng(0))  # kernels loaded
     fresh, warm = [], []
     for spec in specs[:-1]:
+        _forget_spall_tables()
         for times in (fresh, warm):
             t = time.process_time()
             simulate_physics(spec, rng=np.random.default_rng(spec.seed))
@@ -179,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{verdict(ratio >= GOAL_IVP_RATIO)} |"
     )
     print(
-        f"| dataset run, incipient plan, 1 s at 10 kHz, fresh draw / same draw "
+        f"| dataset run, incipient plan, 1 s at 10 kHz, as a worker / same draw "
         f"again (median of {args.per_run}, CPU) | {run_fresh:.1f} ms / "
         f"{run_warm:.1f} ms | |"
     )
