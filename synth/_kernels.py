@@ -1010,10 +1010,12 @@ def contact_backlash_nodes(
         fy = y - iy
         acc = 0.0
         for j in range(n_s):
-            sh = share[j, ix] + fx * (share[j, ix + 1] - share[j, ix])
-            if sh != 0.0:
-                p0 = profile[j, iy]
-                acc += sh * (p0 + fy * (profile[j, iy + 1] - p0))
+            # no test for sh == 0 (a slot out of contact): its term is +-0, which
+            # leaves acc as it is (finite tables), and the loop has no branch
+            s0 = share[j, ix]
+            sh = s0 + fx * (share[j, ix + 1] - s0)
+            p0 = profile[j, iy]
+            acc += sh * (p0 + fy * (profile[j, iy + 1] - p0))
         out[i] = b0 - acc
     return out
 

@@ -405,3 +405,41 @@ def test_prescribed_angle_is_the_angle_row_of_prescribed_uniform(profile):
     n = 2 * m.n_steps + 1
     full = K.prescribed_uniform(m.par, m.t0, 0.5 * m.step, n)
     assert np.array_equal(K.prescribed_angle(m.par, m.t0, 0.5 * m.step, n), full[0])
+
+
+def _contact_backlash_nodes_skipping_idle_slots(b0, theta, share, z_p, profile):
+    """The kernel as it was: a slot whose interpolated share is 0 is skipped."""
+    out = np.empty(theta.size)
+    n_p, m = share.shape[1] - 1, profile.shape[1] - 1
+    two_pi = 2.0 * math.pi
+    for i, th in enumerate(theta):
+        x = (th - two_pi * math.floor(th / two_pi)) * (n_p / two_pi)
+        ix = min(int(x), n_p - 1)
+        ph = z_p * th
+        y = (ph - two_pi * math.floor(ph / two_pi)) * (m / two_pi)
+        iy = min(int(y), m - 1)
+        fx, fy = x - ix, y - iy
+        acc = 0.0
+        for j in range(share.shape[0]):
+            sh = share[j, ix] + fx * (share[j, ix + 1] - share[j, ix])
+            if sh != 0.0:
+                p0 = profile[j, iy]
+                acc += sh * (p0 + fy * (profile[j, iy + 1] - p0))
+        out[i] = b0 - acc
+    return out
+
+
+def test_contact_backlash_nodes_without_the_idle_slot_test_is_the_same_bits():
+    # shares with slots out of contact (exact zeros, also across a table step)
+    rng = np.random.default_rng(7)
+    n_p, m, z = 540, 1024, 27.0
+    share = rng.uniform(0.0, 1.0, (3, n_p + 1))
+    share[2, rng.random(n_p + 1) < 0.5] = 0.0
+    share[1, 100:140] = 0.0
+    share[:, -1] = share[:, 0]
+    profile = rng.normal(0.0, 1e-6, (3, m + 1))
+    profile[:, -1] = profile[:, 0]
+    theta = np.cumsum(rng.uniform(0.0, 2e-3, 20_000))
+    got = K.contact_backlash_nodes(20e-6, theta, share, z, profile)
+    want = _contact_backlash_nodes_skipping_idle_slots(20e-6, theta, share, z, profile)
+    assert np.array_equal(got, want)
