@@ -469,3 +469,38 @@ def test_labels_and_manifest_record_orientation_and_filters(reference):
     assert orient == [c["orientation"] for c in manifest["channels"]]
     assert "zero-phase" in manifest["sensor"]["filters"]["anti_alias"]
     assert "causal" in manifest["sensor"]["filters"]["transfer_path"]
+
+
+def test_the_draws_acceptance_checks_through_a_mapper_give_the_same_runs(
+    monkeypatch,
+):
+    # generate_dataset sends the checks of the first draws through its process
+    # pool; the runs must not depend on how (here: in reverse order) or where
+    import dataclasses
+
+    import synth.dataset.draw as draw_module
+    from synth.dataset import draw_runs
+
+    real = draw_module.spall_refusal
+    refused = []
+
+    def sometimes(pair, spall):  # a third of the spalls refused: redraws happen
+        if int(spall.width * 1e9) % 3 == 0:
+            refused.append(spall)
+            return "refused"
+        return real(pair, spall)
+
+    monkeypatch.setattr(draw_module, "spall_refusal", sometimes)
+    calls = []
+
+    def reversed_map(fn, items):
+        items = list(items)
+        calls.append(len(items))
+        return iter([fn(x) for x in reversed(items)][::-1])
+
+    plan = small_plan(n_runs=40)
+    want = draw_runs(plan, 3)
+    got = draw_runs(plan, 3, mapper=reversed_map)
+    assert calls == [40] and refused
+    frame = lambda runs: pd.DataFrame([dataclasses.asdict(r) for r in runs])  # noqa: E731
+    assert_frame_equal(frame(got), frame(want))

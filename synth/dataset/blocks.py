@@ -15,7 +15,13 @@ import os
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    wait,
+)
 from dataclasses import dataclass
 from multiprocessing import get_context
 from typing import Any
@@ -26,7 +32,7 @@ from synth.dataset import store
 from synth.dataset.draw import RunSpec
 from synth.dataset.simulator import RunFailed, first_line
 
-__all__ = ["Block", "run_block", "run_dask", "run_local"]
+__all__ = ["Block", "local_pool", "run_block", "run_dask", "run_local"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -111,36 +117,61 @@ def _single_threaded_children() -> Iterator[None]:
                 os.environ[k] = v
 
 
+@contextlib.contextmanager
+def local_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """Yield a spawned process pool of ``workers`` single-threaded processes.
+
+    The pool :func:`run_local` would start, opened early so that the driver
+    can use it before the blocks (the plan's acceptance checks); on an error
+    the work not started is cancelled.
+    """
+    with _single_threaded_children():
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+        try:
+            yield pool
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+
+
 def run_local(
-    tasks: Sequence[Block], workers: int, on_done: Callable[[dict[str, Any]], None]
+    tasks: Sequence[Block],
+    workers: int,
+    on_done: Callable[[dict[str, Any]], None],
+    *,
+    pool: Executor | None = None,
 ) -> None:
     """Run blocks here (one worker) or in a spawned process pool.
 
     ``on_done`` gets each block's record as it finishes; an interruption
-    cancels the blocks not started.
+    cancels the blocks not started. ``pool``: a pool to run them in (from
+    :func:`local_pool`) instead of a new one.
     """
     if workers <= 1 or len(tasks) <= 1:
         for task in tasks:
             on_done(run_block(task))
         return
-    with (
-        _single_threaded_children(),
-        ProcessPoolExecutor(
-            max_workers=min(workers, len(tasks)), mp_context=get_context("spawn")
-        ) as pool,
-    ):
-        pending: set[Future[dict[str, Any]]] = {
-            pool.submit(run_block, t) for t in tasks
-        }
-        try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    on_done(fut.result())
-        except BaseException:
-            for fut in pending:
-                fut.cancel()
-            raise
+    if pool is not None:
+        _run_in(pool, tasks, on_done)
+        return
+    with local_pool(min(workers, len(tasks))) as own:
+        _run_in(own, tasks, on_done)
+
+
+def _run_in(
+    pool: Executor, tasks: Sequence[Block], on_done: Callable[[dict[str, Any]], None]
+) -> None:
+    pending: set[Future[dict[str, Any]]] = {pool.submit(run_block, t) for t in tasks}
+    try:
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                on_done(fut.result())
+    except BaseException:
+        for fut in pending:
+            fut.cancel()
+        raise
 
 
 def run_dask(

@@ -25,7 +25,8 @@ progression or machine draws itself again from its own stream).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -53,7 +54,13 @@ _REDRAW_STREAM = 0x7FFF_0003
 _MAX_REDRAWS = 64
 
 
-def draw_runs(plan: Plan, seed: int | None = None) -> list[RunSpec]:
+Mapper = Callable[[Callable[[RunSpec], bool], Iterable[RunSpec]], Iterator[bool]]
+"""``mapper(fn, specs)`` like the built-in ``map`` (e.g. ``Executor.map``)."""
+
+
+def draw_runs(
+    plan: Plan, seed: int | None = None, *, mapper: Mapper | None = None
+) -> list[RunSpec]:
     """Draw every run of a plan.
 
     Parameters
@@ -62,6 +69,11 @@ def draw_runs(plan: Plan, seed: int | None = None) -> list[RunSpec]:
         What varies and how.
     seed : int, optional
         Master seed (default ``plan.seed``, or 0 if the plan has none).
+    mapper : callable, optional
+        ``mapper(fn, specs)``, like the built-in ``map`` (the default), e.g.
+        a process pool's ``map``: the physics' acceptance check of the first
+        draw of every independent run goes through it, so that those checks
+        can run in parallel. The runs do not depend on it.
 
     Returns
     -------
@@ -90,7 +102,7 @@ def draw_runs(plan: Plan, seed: int | None = None) -> list[RunSpec]:
     children = np.random.SeedSequence(master).spawn(plan.n_records)
     seeds = [run_seeds(c) for c in children]
     dims = design_dimensions(plan)
-    runs = _independent_runs(plan, master, seeds, dims)
+    runs = _independent_runs(plan, master, seeds, dims, mapper or map)
     pr = plan.progressions
     if pr is not None:
         prog_dims = [
@@ -127,27 +139,38 @@ def _independent_runs(
     master: int,
     seeds: Sequence[tuple[int, int, np.random.Generator]],
     dims: list[tuple[str, Any]],
+    mapper: Mapper,
 ) -> list[RunSpec]:
-    """Draw the ``plan.n_runs`` design points, a refused spall drawn again."""
+    """Draw the ``plan.n_runs`` design points, a refused spall drawn again.
+
+    The first draw of every run is made here, checked through ``mapper`` (all
+    at once), and a refused one drawn again here, one check at a time.
+    """
     spall_dims = [k for k, (what, _) in enumerate(dims) if what in SPALL_DIMS]
     pair = plan.gear_pair()
     n = plan.n_runs
     u = design_points(plan, master, n, [s[2] for s in seeds[:n]], len(dims))
+    first = [
+        make_spec(plan, i, seeds[i][0], seeds[i][1], assign(plan, {}, dims, u[i]), None)
+        for i in range(n)
+    ]
+    ok = list(mapper(functools.partial(_accepted, pair), first))
     runs = []
     for i in range(n):
-        point = u[i]
-        redraw = None
-        for _ in range(_MAX_REDRAWS):
-            values = assign(plan, {}, dims, point)
-            spec = make_spec(plan, i, seeds[i][0], seeds[i][1], values, None)
-            if _accepted(pair, spec):
-                break
-            if redraw is None:  # the run's own stream, apart from its noise
-                redraw = np.random.default_rng([seeds[i][0], _REDRAW_STREAM])
-            point = point.copy()
-            point[spall_dims] = redraw.random(len(spall_dims))
-        else:
-            raise _too_many_refusals(pair, spec)
+        spec = first[i]
+        if not ok[i]:
+            # the run's own stream, apart from its noise
+            redraw = np.random.default_rng([seeds[i][0], _REDRAW_STREAM])
+            point = u[i]
+            for _ in range(_MAX_REDRAWS - 1):
+                point = point.copy()
+                point[spall_dims] = redraw.random(len(spall_dims))
+                values = assign(plan, {}, dims, point)
+                spec = make_spec(plan, i, seeds[i][0], seeds[i][1], values, None)
+                if _accepted(pair, spec):
+                    break
+            else:
+                raise _too_many_refusals(pair, spec)
         runs.append(spec)
     return runs
 

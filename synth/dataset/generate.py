@@ -15,6 +15,7 @@ dataset written by other code (:func:`code_fingerprint`).
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import inspect
 import math
@@ -34,7 +35,7 @@ import pandas as pd
 
 from synth import __version__, budget
 from synth.dataset import store
-from synth.dataset.blocks import Block, run_dask, run_local
+from synth.dataset.blocks import Block, local_pool, run_dask, run_local
 from synth.dataset.draw import RunSpec, draw_runs
 from synth.dataset.integrity import ALGORITHM
 from synth.dataset.labels import label_frame
@@ -441,29 +442,48 @@ def generate_dataset(
     try:
         if progress:
             print(f"dataset {_name(loc)}: {estimate}", file=sys.stderr, flush=True)
-        specs = draw_runs(plan, master)
-        labels = label_frame(specs, plan, channels)
-        fresh = _manifest(plan, master, channels, sim, len(specs))
-        if existing is not None:
-            _check_resumable(loc, existing, fresh)
-        return _write(
-            loc,
-            fresh if existing is None else existing,
-            plan=plan,
-            specs=specs,
-            labels=labels,
-            channels=channels,
-            sim=sim,
-            new=existing is None,
-            overwrite=overwrite,
-            run=(
-                (lambda tasks, on_done: run_dask(tasks, client, on_done))
-                if client is not None
-                else (lambda tasks, on_done: run_local(tasks, n_workers, on_done))
-            ),
-            progress=progress,
-            t_start=t_start,
-        )
+        n_blocks = math.ceil(plan.n_records / plan.block_size)
+        early = client is None and n_workers > 1 and n_blocks > 1
+        with (
+            local_pool(min(n_workers, n_blocks))
+            if early
+            else contextlib.nullcontext(None)
+        ) as pool:
+            # the pool the blocks will run in checks the drawn spalls meanwhile
+            mapper = (
+                None
+                if pool is None
+                else functools.partial(
+                    pool.map, chunksize=max(1, plan.n_runs // (8 * n_workers))
+                )
+            )
+            specs = draw_runs(plan, master, mapper=mapper)
+            labels = label_frame(specs, plan, channels)
+            fresh = _manifest(plan, master, channels, sim, len(specs))
+            if existing is not None:
+                _check_resumable(loc, existing, fresh)
+            return _write(
+                loc,
+                fresh if existing is None else existing,
+                plan=plan,
+                specs=specs,
+                labels=labels,
+                channels=channels,
+                sim=sim,
+                new=existing is None,
+                overwrite=overwrite,
+                run=(
+                    (lambda tasks, on_done: run_dask(tasks, client, on_done))
+                    if client is not None
+                    else (
+                        lambda tasks, on_done: run_local(
+                            tasks, n_workers, on_done, pool=pool
+                        )
+                    )
+                ),
+                progress=progress,
+                t_start=t_start,
+            )
     finally:
         if client is not None and client is not scheduler:
             client.close()
