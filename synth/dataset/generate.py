@@ -443,7 +443,8 @@ def generate_dataset(
         if progress:
             print(f"dataset {_name(loc)}: {estimate}", file=sys.stderr, flush=True)
         n_blocks = math.ceil(plan.n_records / plan.block_size)
-        early = client is None and n_workers > 1 and n_blocks > 1
+        done = existing is not None and existing.get("status") == "complete"
+        early = client is None and n_workers > 1 and n_blocks > 1 and not done
         with (
             local_pool(min(n_workers, n_blocks))
             if early
