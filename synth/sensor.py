@@ -209,71 +209,8 @@ def transfer_path_sos(
     wn = 2 * fs * math.tan(math.pi * resonance_frequency / fs)  # pre-warped [rad/s]
     b = [2 * damping_ratio * wn, wn**2]
     a = [1.0, 2 * damping_ratio * wn, wn**2]
-    bz, az = _bilinear(b, a, fs)
+    bz, az = signal.bilinear(b, a, fs=fs)
     return signal.tf2sos(bz, az)
-
-
-def _trimseq(c: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``numpy.polynomial.polyutils.trimseq``: drop trailing zero coefficients."""
-    n = len(c)
-    while n > 1 and c[n - 1] == 0:
-        n -= 1
-    return c[:n]
-
-
-def _bilinear(
-    b: list[float], a: list[float], fs: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r""":func:`scipy.signal.bilinear` of real coefficients, the same bits, faster.
-
-    SciPy builds :math:`\sum_q b_q (z+1)^{N-q}(z-1)^q` with
-    ``numpy.polynomial.Polynomial`` objects, whose overhead is most of the
-    few milliseconds a call takes; this does the same ``numpy.convolve``
-    products, additions (left to right from 0) and divisions in the same
-    order on plain arrays, so the coefficients are equal bit for bit
-    (tests/test_sensor.py compares them with SciPy's). Leading zero or
-    near-zero coefficients, which SciPy trims or warns about, go to SciPy.
-    """
-    b_arr = np.atleast_1d(np.asarray(b, dtype=np.float64))
-    a_arr = np.atleast_1d(np.asarray(a, dtype=np.float64))
-    if b_arr.ndim != 1 or a_arr.ndim != 1 or b_arr[0] == 0 or a_arr[0] == 0:
-        bz, az = signal.bilinear(b, a, fs=fs)
-        return bz, az
-    fac = np.sqrt(float(fs) * 2)
-    zp1 = np.array([1.0, 1.0]) / fac  # (z + 1) / fac, lowest order first
-    zm1 = _trimseq(np.convolve(np.array([-1.0, 1.0]), np.array([fac])))
-    n = max(len(a_arr), len(b_arr)) - 1
-
-    def power(c: NDArray[np.float64], k: int) -> NDArray[np.float64]:
-        if k == 0:
-            return np.array([1.0])
-        prd = c
-        for _ in range(2, k + 1):
-            prd = np.convolve(prd, c)
-        return prd
-
-    def add(c1: NDArray[np.float64], c2: NDArray[np.float64]) -> NDArray[np.float64]:
-        c1, c2 = c1.copy(), c2.copy()
-        if len(c1) > len(c2):
-            c1[: c2.size] += c2
-            return _trimseq(c1)
-        c2[: c1.size] += c1
-        return _trimseq(c2)
-
-    def series(coef: NDArray[np.float64]) -> NDArray[np.float64]:
-        total = np.array([0.0])
-        for q, c in enumerate(coef[::-1]):
-            term = _trimseq(np.convolve(np.array([c]), power(zp1, n - q)))
-            term = _trimseq(np.convolve(term, power(zm1, q)))
-            total = add(total, term)
-        return total
-
-    num = series(b_arr)[::-1].copy()
-    den = series(a_arr)[::-1].copy()
-    if den[0] == 0 or np.abs(num[0] / den[0]) <= 1e-14:
-        bz, az = signal.bilinear(b, a, fs=fs)  # SciPy's trimming and warning
-        return bz, az
-    return num / den[0], den / den[0]
 
 
 def anti_alias_sos(

@@ -51,31 +51,6 @@ def test_transfer_path_is_the_base_excitation_transmissibility(fn, zeta):
     assert abs(grid[np.argmax(np.abs(hg))] - fn) < 0.03 * fn
 
 
-@pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")
-def test_bilinear_is_scipys_bit_for_bit(rng):
-    # the plans draw the resonance over (0, 0.45 fs) and the damping over (0, 1);
-    # other orders and signs exercise the general path
-    from synth.sensor import _bilinear
-
-    cases = []
-    for fs in (90_000.0, 100_000.0, 200_000.0, 123_456.7):
-        for fn, zeta in zip(
-            rng.uniform(1e-4, 0.449, 400) * fs,
-            rng.uniform(1e-4, 0.999, 400),
-            strict=True,
-        ):
-            wn = 2 * fs * math.tan(math.pi * fn / fs)
-            cases.append(([2 * zeta * wn, wn**2], [1.0, 2 * zeta * wn, wn**2], fs))
-    for order in (1, 2, 3, 4):
-        for _ in range(50):
-            b = list(rng.normal(size=rng.integers(1, order + 2)))
-            cases.append((b, list(rng.normal(size=order + 1)), rng.uniform(1.0, 1e5)))
-    for b, a, fs in cases:
-        want, got = signal.bilinear(b, a, fs=fs), _bilinear(b, a, fs)
-        assert_array_equal(got[0], want[0], strict=True)
-        assert_array_equal(got[1], want[1], strict=True)
-
-
 def test_each_anti_alias_pass_meets_half_the_specification():
     # anti_alias runs the design forward and backward, so each pass needs half the
     # ripple and half the attenuation (the applied response is tested below)
