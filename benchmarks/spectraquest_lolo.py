@@ -147,7 +147,7 @@ def main(argv=None) -> int:
     text = table(rows)
     correct = sum(
         (not h["shafts"]["pinion"]["fault"]) + b["shafts"]["pinion"]["fault"]
-        for *_, h, b, _ in [(r[0], r[1], r[2], r[3], r[4]) for r in rows]
+        for _, _, h, b, _ in rows
     )
     text += (
         f"\n{correct} of {2 * len(rows)} verdicts correct (pinion shaft, alpha "
