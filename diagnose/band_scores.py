@@ -34,7 +34,9 @@ __all__ = [
     "comb_harmonics",
     "cut_segments",
     "default_segment_s",
+    "line_and_floor",
     "score_bands",
+    "shaft_combs",
 ]
 
 # Harmonics in each shaft's comb.
@@ -124,7 +126,7 @@ def default_segment_s(
     >>> default_segment_s(29.7, 32, 80, fs=12_800.0) * 12_800.0  # 2**5 * 3**4 * 5
     12960.0
     """
-    shafts = _shaft_combs(pinion_hz, z_pinion, z_gear)
+    shafts = shaft_combs(pinion_hz, z_pinion, z_gear)
     rates = [f for f, _ in shafts.values()]
     seg = _MIN_REVOLUTIONS / max(rates)
     gap = _kinematic_gap(shafts, rates)
@@ -135,10 +137,16 @@ def default_segment_s(
     return seg
 
 
-def _shaft_combs(
+def shaft_combs(
     pinion_hz: float, z_pinion: int, z_gear: int | None
 ) -> dict[str, tuple[float, tuple[int, ...]]]:
-    """{shaft: (rate [Hz], comb harmonics)}; the gear only when its count is known."""
+    """{shaft: (rate [Hz], comb harmonics)}; the gear only when its count is known.
+
+    Examples
+    --------
+    >>> shaft_combs(30.0, 32, 80)
+    {'pinion': (30.0, (1, 3, 5)), 'gear': (12.0, (1, 2, 3))}
+    """
     out = {"pinion": (pinion_hz, comb_harmonics(z_pinion, z_gear))}
     if z_gear is not None:
         out["gear"] = (pinion_hz * z_pinion / z_gear, comb_harmonics(z_gear, z_pinion))
@@ -199,15 +207,39 @@ class BandScores:
         return int(next(iter(self.scores.values())).shape[0])
 
 
-def _line_db(
+def line_and_floor(
     freq: NDArray[np.float64],
     amp: NDArray[np.float64],
     line_hz: float,
     *,
     exclude_hz: Sequence[float],
     halfwidth_hz: float,
-) -> NDArray[np.float64]:
-    """Height of the line at ``line_hz`` above its line-free local floor [dB]."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Line amplitude at ``line_hz`` and its line-free local floor (module docstring).
+
+    Parameters
+    ----------
+    freq : ndarray, shape (n_freq,)
+        Uniform frequencies [Hz].
+    amp : ndarray, shape (..., n_freq)
+        Amplitude spectra.
+    line_hz : float
+        The line [Hz]: the largest bin within one bin of it is read.
+    exclude_hz : sequence of float
+        Shaft rates [Hz] whose harmonics are kept out of the floor.
+    halfwidth_hz : float
+        The floor's bins lie within this distance of the line [Hz].
+
+    Returns
+    -------
+    line, floor : ndarray, shape (...)
+        The line's amplitude and the median of the floor's bins.
+
+    Raises
+    ------
+    ValueError
+        If fewer than five line-free bins are left for the floor.
+    """
     df = freq[1] - freq[0]
     i0 = round(line_hz / df)
     line = amp[..., max(0, i0 - 1) : i0 + 2].max(axis=-1)
@@ -222,7 +254,21 @@ def _line_db(
             f"only {int(keep.sum())} line-free bins around {line_hz:.4g} Hz for the "
             "envelope floor: give longer segments (--segment)"
         )
-    floor = np.median(amp[..., keep], axis=-1)
+    return line, np.median(amp[..., keep], axis=-1)
+
+
+def _line_db(
+    freq: NDArray[np.float64],
+    amp: NDArray[np.float64],
+    line_hz: float,
+    *,
+    exclude_hz: Sequence[float],
+    halfwidth_hz: float,
+) -> NDArray[np.float64]:
+    """Height of the line at ``line_hz`` above its line-free local floor [dB]."""
+    line, floor = line_and_floor(
+        freq, amp, line_hz, exclude_hz=exclude_hz, halfwidth_hz=halfwidth_hz
+    )
     tiny = np.finfo(float).tiny
     out: NDArray[np.float64] = 20.0 * np.log10(
         np.maximum(line, tiny) / np.maximum(floor, tiny)
@@ -265,7 +311,7 @@ def score_bands(
     -------
     BandScores
     """
-    shafts = _shaft_combs(pinion_hz, z_pinion, z_gear)
+    shafts = shaft_combs(pinion_hz, z_pinion, z_gear)
     rates = [f for f, _ in shafts.values()]
     halfwidth = max(rates) / 2
     f_max = max(max(h) * f for f, h in shafts.values()) + 2 * halfwidth

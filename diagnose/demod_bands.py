@@ -25,7 +25,7 @@ magnitude with the mean removed, Hann-windowed.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +33,13 @@ import scipy.fft
 import scipy.signal
 from numpy.typing import NDArray
 
-__all__ = ["Band", "band_tree", "candidate_bands", "squared_envelope_spectra"]
+__all__ = [
+    "Band",
+    "band_tree",
+    "candidate_bands",
+    "squared_envelope_spectra",
+    "squared_envelopes",
+]
 
 # Width of each raised-cosine band edge as a fraction of the band width [-].
 _TRANSITION = 0.25
@@ -125,6 +131,48 @@ def _band_gain(freq: NDArray[np.float64], band: Band) -> NDArray[np.float64]:
     return gain
 
 
+def squared_envelopes(
+    segments: NDArray[np.float64], fs: float, bands: Sequence[Band]
+) -> Iterator[tuple[int, NDArray[np.float64]]]:
+    r"""Squared envelope of every segment in each band, mean removed.
+
+    For a segment :math:`x` (mean removed) and band :math:`b`, the complex
+    envelope is :math:`c_b = \mathcal{F}^{-1}\{2 X(f) g_b(f)\}` over
+    :math:`f > 0` (raised-cosine gain :math:`g_b`, the DC bin kept only for a
+    band from 0); :math:`|c_b|^2` with its mean removed is yielded.
+
+    Parameters
+    ----------
+    segments : ndarray, shape (n_segments, n)
+        Segments of one channel [unit].
+    fs : float
+        Sampling rate [Hz].
+    bands : sequence of Band
+        Demodulation bands.
+
+    Yields
+    ------
+    j : int
+        Index of the band in ``bands``.
+    envelope : ndarray, shape (n_segments, n)
+        Squared envelope [unit²], each segment's mean removed.
+    """
+    x = np.atleast_2d(np.asarray(segments, dtype=np.float64))
+    x = x - x.mean(axis=-1, keepdims=True)
+    n = x.shape[-1]
+    spectrum = scipy.fft.fft(x, axis=-1)
+    f_full = scipy.fft.fftfreq(n, 1.0 / fs)
+    positive = f_full > 0
+    for j, band in enumerate(bands):
+        gain = np.zeros(n)
+        gain[positive] = 2.0 * _band_gain(f_full[positive], band)
+        gain[0] = 1.0 if band.lo <= 0 else 0.0
+        c = scipy.fft.ifft(spectrum * gain, axis=-1)
+        e = c.real**2 + c.imag**2
+        e -= e.mean(axis=-1, keepdims=True)
+        yield j, e
+
+
 def squared_envelope_spectra(
     segments: NDArray[np.float64],
     fs: float,
@@ -134,12 +182,9 @@ def squared_envelope_spectra(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     r"""Squared envelope spectrum of every segment in every band.
 
-    For a segment :math:`x` (mean removed) and band :math:`b`, the complex
-    envelope is :math:`c_b = \mathcal{F}^{-1}\{2 X(f) g_b(f)\}` over
-    :math:`f > 0` (raised-cosine gain :math:`g_b`); :math:`|c_b|^2` with its
-    mean removed is Hann-windowed and transformed, scaled by
-    :math:`2/\sum w` so that a sinusoidal fluctuation of the squared
-    envelope of amplitude :math:`A` on a bin reads :math:`A`.
+    The squared envelopes of :func:`squared_envelopes`, Hann-windowed and
+    transformed, scaled by :math:`2/\sum w` so that a sinusoidal fluctuation
+    of the squared envelope of amplitude :math:`A` on a bin reads :math:`A`.
 
     Parameters
     ----------
@@ -160,22 +205,12 @@ def squared_envelope_spectra(
         Amplitude [unit²].
     """
     x = np.atleast_2d(np.asarray(segments, dtype=np.float64))
-    x = x - x.mean(axis=-1, keepdims=True)
     n = x.shape[-1]
-    spectrum = scipy.fft.fft(x, axis=-1)
-    f_full = scipy.fft.fftfreq(n, 1.0 / fs)
-    positive = f_full > 0
     window = scipy.signal.get_window("hann", n, fftbins=True)
     scale = 2.0 / window.sum()
     freq = scipy.fft.rfftfreq(n, 1.0 / fs)
     keep = int(np.searchsorted(freq, f_max_hz, side="right"))
     out = np.empty((x.shape[0], len(bands), keep))
-    for j, band in enumerate(bands):
-        gain = np.zeros(n)
-        gain[positive] = 2.0 * _band_gain(f_full[positive], band)
-        gain[0] = 1.0 if band.lo <= 0 else 0.0
-        c = scipy.fft.ifft(spectrum * gain, axis=-1)
-        e = c.real**2 + c.imag**2
-        e -= e.mean(axis=-1, keepdims=True)
+    for j, e in squared_envelopes(x, fs, bands):
         out[:, j, :] = np.abs(scipy.fft.rfft(e * window, axis=-1)[..., :keep]) * scale
     return freq[:keep], out
