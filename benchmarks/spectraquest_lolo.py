@@ -1,7 +1,8 @@
 """Leave-one-load-out on the SpectraQuest recordings with healthy-only calibration.
 
     python benchmarks/spectraquest_lolo.py [--data DIR] [--channels a1 a2 a3 a4]
-        [--loads 0 50 90] [--alpha 0.01] [--segment S] [--write docs/recording_verdict_table.md]
+        [--loads 0 50 90] [--alpha 0.01] [--segment S] [--statistic line-db|phase-locked]
+        [--write FILE]
     python benchmarks/spectraquest_lolo.py --segments 0.95 1.0 1.0125 1.05 1.1 1.2
 
 For each held-out load L and channel: the baseline is the healthy recordings of
@@ -42,7 +43,14 @@ TEETH = (32, 80)  # inferred from the spectrum
 RPM = 1785.0  # nominal pinion speed
 
 
-def lolo(data: Path, channels, loads, alpha: float, segment_s: float | None):
+def lolo(
+    data: Path,
+    channels,
+    loads,
+    alpha: float,
+    segment_s: float | None,
+    statistic: str = "line-db",
+):
     """Rows (channel, load, healthy verdict, broken verdict, baseline)."""
     recs = {
         (c, load): read_recording(data / f"{c}30hz{load}.csv.gz", fs=FS)
@@ -58,7 +66,7 @@ def lolo(data: Path, channels, loads, alpha: float, segment_s: float | None):
                 warnings.simplefilter("ignore")
                 base = baseline_from_recordings(
                     others, teeth=TEETH, rpm=RPM, channel=ch, channel_index=idx,
-                    segment_s=segment_s,
+                    segment_s=segment_s, statistic=statistic,
                 )  # fmt: skip
                 out = []
                 for cond in "hb":
@@ -92,7 +100,9 @@ def table(rows) -> str:
     return head + "\n".join(lines) + "\n"
 
 
-def sweep_table(data: Path, channels, loads, alpha: float, segments) -> str:
+def sweep_table(
+    data: Path, channels, loads, alpha: float, segments, statistic: str = "line-db"
+) -> str:
     """One row per segment length: broken u per load, largest healthy u, correct."""
     head = (
         "| channel | segment [s] | "
@@ -103,7 +113,7 @@ def sweep_table(data: Path, channels, loads, alpha: float, segments) -> str:
     )
     lines = []
     for seg in segments:
-        rows = lolo(data, channels, loads, alpha, seg)
+        rows = lolo(data, channels, loads, alpha, seg, statistic)
         for ch in channels:
             mine = [r for r in rows if r[0] == ch]
             ph = [r[2]["shafts"]["pinion"] for r in mine]
@@ -130,6 +140,12 @@ def main(argv=None) -> int:
     p.add_argument(
         "--segments", type=float, nargs="+", help="sweep these segment lengths [s]"
     )
+    p.add_argument(
+        "--statistic",
+        choices=("line-db", "phase-locked"),
+        default="line-db",
+        help="band-scan segment statistic (docs/recording_verdict.md)",
+    )
     p.add_argument("--write", type=Path, help="also write the table to this file")
     a = p.parse_args(argv)
     if not a.data.is_dir():
@@ -137,13 +153,15 @@ def main(argv=None) -> int:
         return 2
     t0 = time.perf_counter()
     if a.segments:
-        text = sweep_table(a.data, a.channels, a.loads, a.alpha, a.segments)
+        text = sweep_table(
+            a.data, a.channels, a.loads, a.alpha, a.segments, a.statistic
+        )
         text += f"\nalpha {a.alpha:g} per record; {time.perf_counter() - t0:.0f} s\n"
         print(text)
         if a.write:
             a.write.write_text(text)
         return 0
-    rows = lolo(a.data, a.channels, a.loads, a.alpha, a.segment)
+    rows = lolo(a.data, a.channels, a.loads, a.alpha, a.segment, a.statistic)
     text = table(rows)
     correct = sum(
         (not h["shafts"]["pinion"]["fault"]) + b["shafts"]["pinion"]["fault"]
@@ -151,7 +169,8 @@ def main(argv=None) -> int:
     )
     text += (
         f"\n{correct} of {2 * len(rows)} verdicts correct (pinion shaft, alpha "
-        f"{a.alpha:g} per record); segment {rows[0][4].segment_s:.4g} s; "
+        f"{a.alpha:g} per record); statistic {a.statistic}; segment "
+        f"{rows[0][4].segment_s:.4g} s; "
         f"{time.perf_counter() - t0:.0f} s\n"
     )
     print(text)

@@ -27,10 +27,10 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from spectraquest_lolo import lolo
 
-from diagnose.band_baseline import BandBaseline
-from diagnose.band_scores import BandScores, default_segment_s
-from diagnose.demod_bands import Band, candidate_bands
+from diagnose.band_scores import default_segment_s
+from diagnose.demod_bands import Band
 from diagnose.io import read_recording
 from diagnose.phase_locked import phase_locked_lines
 from diagnose.recording_verdict import channel_of, refined_pinion_hz
@@ -116,25 +116,8 @@ def spread_rows(res, loads) -> str:
     return head + "\n".join(lines) + "\n"
 
 
-def _first_line_scores(x, fs_hz: float, seg: float, bands, source: str) -> BandScores:
-    """BandScores whose score is each shaft's first comb line, phase-locked."""
-    fp = refined_pinion_hz(x, fs_hz, TEETH[0], RPM)
-    pl = phase_locked_lines(
-        x, fs_hz, pinion_hz=fp, z_pinion=TEETH[0], z_gear=TEETH[1], bands=bands,
-        segment_s=seg,
-    )  # fmt: skip
-    return BandScores(
-        bands=list(bands),
-        scores={s: y[:, :, 0] for s, y in pl.scores.items()},
-        harmonics={s: h[:1] for s, h in pl.harmonics.items()},
-        shaft_hz=pl.shaft_hz,
-        segment_s=seg,
-        source=source,
-    )
-
-
 def band_scan_rows(data: Path, channel: str, loads, alpha: float, segments) -> str:
-    """Leave-one-load-out band scan on the first phase-locked line of each shaft."""
+    """Leave-one-load-out band scan (spectraquest_lolo) with statistic phase-locked."""
     head = (
         "| segment [s] | "
         + " | ".join(f"{load} %: healthy / broken u, pinion; gear" for load in loads)
@@ -142,41 +125,13 @@ def band_scan_rows(data: Path, channel: str, loads, alpha: float, segments) -> s
         + "|---" * (len(loads) + 4)
         + "|\n"
     )
-    recs = {
-        (c, load): read_recording(data / f"{c}30hz{load}.csv.gz", fs=FS)
-        for c in "hb"
-        for load in loads
-    }
     lines = []
     for seg_s in segments:
-        seg = seg_s or default_segment_s(RPM / 60.0, *TEETH, fs=FS)
+        rows = lolo(data, [channel], loads, alpha, seg_s or None, "phase-locked")
         cells, thr, correct, gear_fa = [], [], 0, 0
-        for held in loads:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                x0 = channel_of(recs["h", held], channel, 0)
-                fp0 = refined_pinion_hz(x0, FS, TEETH[0], RPM)
-                bands = candidate_bands(FS, mesh_hz=TEETH[0] * fp0, shaft_hz=fp0)
-                base = BandBaseline.from_scores(
-                    [
-                        _first_line_scores(
-                            channel_of(recs["h", o], channel, 0), FS, seg, bands, ""
-                        )
-                        for o in loads
-                        if o != held
-                    ],
-                    fs=FS, teeth=TEETH, channel=channel,
-                )  # fmt: skip
-                v = {
-                    c: base.test(
-                        _first_line_scores(
-                            channel_of(recs[c, held], channel, 0), FS, seg, bands, ""
-                        ),
-                        alpha,
-                    )
-                    for c in "hb"
-                }
-            p, g = ({c: v[c][shaft] for c in "hb"} for shaft in ("pinion", "gear"))
+        for _, _, h, b, _ in rows:
+            p = {c: v["shafts"]["pinion"] for c, v in (("h", h), ("b", b))}
+            g = {c: v["shafts"]["gear"] for c, v in (("h", h), ("b", b))}
             correct += (not p["h"]["fault"]) + p["b"]["fault"]
             gear_fa += g["h"]["fault"]
             thr += [p[c]["threshold_u"] for c in "hb"]
@@ -185,7 +140,7 @@ def band_scan_rows(data: Path, channel: str, loads, alpha: float, segments) -> s
                 f"{g['h']['u']:.2f} / {g['b']['u']:.2f}"
             )
         lines.append(
-            f"| {seg:.5g} | "
+            f"| {rows[0][4].segment_s:.5g} | "
             + " | ".join(cells)
             + f" | {min(thr):.2f}-{max(thr):.2f} | {correct}/{2 * len(loads)} | "
             f"{gear_fa}/{len(loads)} |"

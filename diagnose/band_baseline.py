@@ -1,9 +1,11 @@
 r"""Healthy-only calibration of envelope-line scores and the band-scan verdict.
 
 A :class:`BandBaseline` keeps the segment scores
-(:func:`diagnose.band_scores.score_bands`) of one or more healthy records of
-the same machine and channel. For each shaft and band :math:`b` it models the
-mean score :math:`\bar s_b` of a new healthy record of :math:`m` segments:
+(:func:`diagnose.band_scores.score_bands`, or
+:func:`diagnose.phase_locked.phase_locked_scores`: its ``statistic``) of one or
+more healthy records of the same machine and channel. For each shaft and band
+:math:`b` it models the mean score :math:`\bar s_b` of a new healthy record of
+:math:`m` segments:
 
 * one healthy record of :math:`n` segments: location :math:`\hat\mu_b` = its
   mean, :math:`\mathrm{Var}(\bar s_b - \hat\mu_b) = s_b^2 (1/m + 1/n)`,
@@ -56,7 +58,7 @@ import scipy.special
 import scipy.stats
 from numpy.typing import NDArray
 
-from diagnose.band_scores import BandScores
+from diagnose.band_scores import STATISTICS, BandScores
 from diagnose.demod_bands import Band
 
 __all__ = [
@@ -81,6 +83,8 @@ _SEED = 0
 # a stored baseline and a record.
 _SPEED_TOLERANCE = 0.05
 _FORMAT = "gearspall band baseline 1"
+# How each statistic's scores read in reports.
+_UNITS = {"line-db": "dB above floor", "phase-locked": "floor units, phase-locked"}
 
 
 class BaselineWarning(UserWarning):
@@ -194,7 +198,10 @@ class BandBaseline:
         Channel name.
     records : list of dict
         Per healthy record: ``source`` and ``scores`` (shaft -> list of
-        per-segment lists, one value per band [dB]).
+        per-segment lists, one value per band, in the statistic's unit).
+    statistic : str
+        The segment statistic (:data:`diagnose.band_scores.STATISTICS`);
+        records are tested with the same one.
     """
 
     fs: float
@@ -204,6 +211,7 @@ class BandBaseline:
     pinion_hz: float
     channel: str
     records: list[dict[str, Any]]
+    statistic: str = "line-db"
 
     @classmethod
     def from_scores(
@@ -219,7 +227,8 @@ class BandBaseline:
         Raises
         ------
         ValueError
-            No records, or records scored in different bands or segment lengths.
+            No records, or records scored in different bands, segment lengths
+            or statistics.
         """
         if not scores:
             raise ValueError("the baseline holds no healthy record")
@@ -227,6 +236,8 @@ class BandBaseline:
         for s in scores[1:]:
             if s.bands != first.bands or not math.isclose(s.segment_s, first.segment_s):
                 raise ValueError("baseline records scored in different bands/segments")
+            if s.statistic != first.statistic:
+                raise ValueError("baseline records scored with different statistics")
         records = [
             {
                 "source": s.source,
@@ -243,6 +254,7 @@ class BandBaseline:
             pinion_hz=float(np.mean([s.shaft_hz["pinion"] for s in scores])),
             channel=channel,
             records=records,
+            statistic=first.statistic,
         )
         base.check_size()
         return base
@@ -334,6 +346,11 @@ class BandBaseline:
             raise ValueError(
                 "the record is not scored in the baseline's bands/segments"
             )
+        if record.statistic != self.statistic:
+            raise ValueError(
+                f"the record is scored with statistic {record.statistic!r}, the "
+                f"baseline with {self.statistic!r}"
+            )
         if not 0 < alpha < 1:
             raise ValueError(f"alpha must be in (0, 1), got {alpha}")
         m = record.n_segments
@@ -345,6 +362,7 @@ class BandBaseline:
                 stacklevel=2,
             )
         out: dict[str, Any] = {}
+        db = self.statistic == "line-db"
         for shaft in self.shafts:
             model = self._model(shaft)
             s = record.scores[shaft]
@@ -362,9 +380,14 @@ class BandBaseline:
                 "threshold_u": threshold,
                 "z": float(z[j]),
                 "df": float(df[j]),
-                "score_db": float(s[:, j].mean()),
-                "healthy_db": float(model.mu[j]),
-                "segment_scores_db": s[:, j].tolist(),
+                "statistic": self.statistic,
+                "unit": _UNITS[self.statistic],
+                "score": float(s[:, j].mean()),
+                "healthy_score": float(model.mu[j]),
+                "segment_scores": s[:, j].tolist(),
+                "score_db": float(s[:, j].mean()) if db else None,
+                "healthy_db": float(model.mu[j]) if db else None,
+                "segment_scores_db": s[:, j].tolist() if db else None,
                 "harmonics": list(record.harmonics[shaft]),
                 "n_segments": m,
                 "bands_u": u.tolist(),
@@ -383,6 +406,7 @@ class BandBaseline:
             "pinion_hz": self.pinion_hz,
             "channel": self.channel,
             "bands_hz": [[b.lo, b.hi] for b in self.bands],
+            "statistic": self.statistic,
             "records": self.records,
         }
 
@@ -418,8 +442,14 @@ class BandBaseline:
                 pinion_hz=float(d["pinion_hz"]),
                 channel=str(d["channel"]),
                 records=list(d["records"]),
+                statistic=str(d.get("statistic", "line-db")),
             )
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise ValueError(f"{path}: damaged baseline file ({exc!r})") from None
+        if base.statistic not in STATISTICS:
+            raise ValueError(
+                f"{path}: unknown statistic {base.statistic!r} (known: "
+                f"{', '.join(STATISTICS)})"
+            )
         base.check_size()
         return base

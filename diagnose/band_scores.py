@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from diagnose.demod_bands import Band, squared_envelope_spectra
 
 __all__ = [
+    "STATISTICS",
     "BandScores",
     "comb_harmonics",
     "cut_segments",
@@ -38,6 +39,10 @@ __all__ = [
     "score_bands",
     "shaft_combs",
 ]
+
+STATISTICS = ("line-db", "phase-locked")
+"""Segment statistics of the band scan: the dB comb of :func:`score_bands`, or each
+shaft's first phase-locked line (:func:`diagnose.phase_locked.phase_locked_scores`)."""
 
 # Harmonics in each shaft's comb.
 _N_COMB = 3
@@ -192,6 +197,10 @@ class BandScores:
         Segment length [s].
     source : str
         Where the record came from (for reports).
+    statistic : str
+        Which score (:data:`STATISTICS`): ``"line-db"``, the comb's mean line
+        height [dB above floor]; ``"phase-locked"``, the first line's
+        phase-locked amplitude [floor units].
     """
 
     bands: list[Band]
@@ -200,6 +209,7 @@ class BandScores:
     shaft_hz: dict[str, float]
     segment_s: float
     source: str = ""
+    statistic: str = "line-db"
 
     @property
     def n_segments(self) -> int:

@@ -47,10 +47,15 @@ import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
-from diagnose.band_scores import cut_segments, line_and_floor, shaft_combs
+from diagnose.band_scores import BandScores, cut_segments, line_and_floor, shaft_combs
 from diagnose.demod_bands import Band, squared_envelope_spectra, squared_envelopes
 
-__all__ = ["PhaseLockedLines", "line_coefficients", "phase_locked_lines"]
+__all__ = [
+    "PhaseLockedLines",
+    "line_coefficients",
+    "phase_locked_lines",
+    "phase_locked_scores",
+]
 
 
 def line_coefficients(
@@ -221,4 +226,43 @@ def phase_locked_lines(
         harmonics={k: h for k, (_, h) in shafts.items()},
         shaft_hz={k: f for k, (f, _) in shafts.items()},
         segment_s=float(step),
+    )
+
+
+def phase_locked_scores(
+    x: NDArray[np.float64],
+    fs: float,
+    *,
+    pinion_hz: float,
+    z_pinion: int,
+    z_gear: int | None,
+    bands: Sequence[Band],
+    segment_s: float,
+    source: str = "",
+) -> BandScores:
+    """Band-scan scores from each shaft's first phase-locked line (``"phase-locked"``).
+
+    :func:`phase_locked_lines` reduced to the first line of each shaft's comb:
+    the phase of harmonic k drifts k times faster than the first's for a given
+    speed error, so the first line keeps its phase best. Parameters as in
+    :func:`phase_locked_lines`.
+
+    Returns
+    -------
+    BandScores
+        ``scores[shaft]`` (n_segments, n_bands) in floor units, ``harmonics``
+        ``(1,)`` for each shaft, ``statistic`` ``"phase-locked"``.
+    """
+    pl = phase_locked_lines(
+        x, fs, pinion_hz=pinion_hz, z_pinion=z_pinion, z_gear=z_gear, bands=bands,
+        segment_s=segment_s,
+    )  # fmt: skip
+    return BandScores(
+        bands=list(bands),
+        scores={s: y[:, :, 0] for s, y in pl.scores.items()},
+        harmonics={s: h[:1] for s, h in pl.harmonics.items()},
+        shaft_hz=pl.shaft_hz,
+        segment_s=float(segment_s),
+        source=source,
+        statistic="phase-locked",
     )

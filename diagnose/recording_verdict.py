@@ -1,8 +1,9 @@
 """From recordings to a band-scan verdict: build a healthy baseline, test a record.
 
 :func:`baseline_from_recordings` scores healthy recordings of one machine and
-channel (:func:`diagnose.band_scores.score_bands`), each at its own pinion
-speed refined on the mesh line (or measured with a tach upstream), and returns
+channel (:func:`score_record`: :func:`diagnose.band_scores.score_bands`, or
+:func:`diagnose.phase_locked.phase_locked_scores`), each at its own pinion speed
+refined on the mesh line (or measured with a tach upstream), and returns
 a :class:`~diagnose.band_baseline.BandBaseline`; the record under test is
 scored in the same bands and segment length and tested by
 :func:`band_verdict`. The segment length is common to both sides: a baseline
@@ -21,9 +22,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from diagnose.band_baseline import BandBaseline
-from diagnose.band_scores import default_segment_s, score_bands
-from diagnose.demod_bands import candidate_bands
+from diagnose.band_scores import STATISTICS, BandScores, default_segment_s, score_bands
+from diagnose.demod_bands import Band, candidate_bands
 from diagnose.io import Recording
+from diagnose.phase_locked import phase_locked_scores
 from diagnose.speed import mesh_line_speed
 
 __all__ = [
@@ -31,6 +33,7 @@ __all__ = [
     "baseline_from_recordings",
     "channel_of",
     "refined_pinion_hz",
+    "score_record",
 ]
 
 # Relative search window of the mesh line around the stated speed.
@@ -66,6 +69,39 @@ def refined_pinion_hz(
     return (line.rpm if line.stands_out else rpm) / 60.0
 
 
+def score_record(
+    x: NDArray[np.float64],
+    fs: float,
+    *,
+    statistic: str,
+    pinion_hz: float,
+    z_pinion: int,
+    z_gear: int | None,
+    bands: Sequence[Band],
+    segment_s: float,
+    source: str = "",
+) -> BandScores:
+    """Score one record's segments in every band with the named statistic.
+
+    ``"line-db"``: :func:`diagnose.band_scores.score_bands`; ``"phase-locked"``:
+    :func:`diagnose.phase_locked.phase_locked_scores`.
+
+    Raises
+    ------
+    ValueError
+        An unknown statistic, or as the scoring function.
+    """
+    if statistic not in STATISTICS:
+        raise ValueError(
+            f"unknown statistic {statistic!r}: use one of {', '.join(STATISTICS)}"
+        )
+    score = score_bands if statistic == "line-db" else phase_locked_scores
+    return score(
+        x, fs, pinion_hz=pinion_hz, z_pinion=z_pinion, z_gear=z_gear, bands=bands,
+        segment_s=segment_s, source=source,
+    )  # fmt: skip
+
+
 def baseline_from_recordings(
     recordings: Sequence[Recording],
     *,
@@ -74,6 +110,7 @@ def baseline_from_recordings(
     channel: str,
     channel_index: int = 0,
     segment_s: float | None = None,
+    statistic: str = "line-db",
 ) -> BandBaseline:
     """Score healthy recordings into a :class:`~diagnose.band_baseline.BandBaseline`.
 
@@ -90,6 +127,8 @@ def baseline_from_recordings(
     segment_s : float, optional
         Segment length [s]; default
         :func:`diagnose.band_scores.default_segment_s` at ``rpm``.
+    statistic : {"line-db", "phase-locked"}, default "line-db"
+        Segment statistic (:func:`score_record`; docs/recording_verdict.md).
 
     Returns
     -------
@@ -102,6 +141,10 @@ def baseline_from_recordings(
     """
     if not recordings:
         raise ValueError("no healthy recording given for the baseline")
+    if statistic not in STATISTICS:
+        raise ValueError(
+            f"unknown statistic {statistic!r}: use one of {', '.join(STATISTICS)}"
+        )
     fs = float(recordings[0].fs)
     z_pinion, z_gear = teeth
     scores = []
@@ -124,9 +167,10 @@ def baseline_from_recordings(
                 fs, mesh_hz=z_pinion * fp, shaft_hz=_fastest(fp, teeth)
             )
         scores.append(
-            score_bands(
+            score_record(
                 x,
                 fs,
+                statistic=statistic,
                 pinion_hz=fp,
                 z_pinion=z_pinion,
                 z_gear=z_gear,
@@ -182,9 +226,10 @@ def band_verdict(
     """
     baseline.check_compatible(fs, pinion_hz)
     z_pinion, z_gear = baseline.teeth
-    record = score_bands(
-        x, fs, pinion_hz=pinion_hz, z_pinion=z_pinion, z_gear=z_gear,
-        bands=baseline.bands, segment_s=baseline.segment_s, source=source,
+    record = score_record(
+        x, fs, statistic=baseline.statistic, pinion_hz=pinion_hz, z_pinion=z_pinion,
+        z_gear=z_gear, bands=baseline.bands, segment_s=baseline.segment_s,
+        source=source,
     )  # fmt: skip
     shafts = baseline.test(record, alpha)
     flagged = [s for s in shafts if shafts[s]["fault"]]
@@ -193,6 +238,7 @@ def band_verdict(
     n, k = baseline.n_segments, baseline.n_records
     return {
         "method": "band scan",
+        "statistic": baseline.statistic,
         "spall_detected": bool(flagged),
         "suspect_shaft": top if flagged else None,
         "score": shafts[top]["u"],
@@ -204,7 +250,8 @@ def band_verdict(
         "baseline_records": k,
         "threshold_source": (
             f"healthy baseline: {n} segments of {baseline.segment_s:.3g} s from {k} "
-            f"record(s); largest exceedance over {len(baseline.bands)} bands, "
+            f"record(s), statistic {baseline.statistic}; largest exceedance over "
+            f"{len(baseline.bands)} bands, "
             f"false-alarm rate {100 * alpha:g} % per shaft"
         ),
     }

@@ -155,6 +155,7 @@ def analyze_recording(
     segment_s: float | None = None,
     start_s: float = 0.0,
     duration_s: float | None = None,
+    statistic: str | None = None,
 ) -> dict[str, Any]:
     """Analyse one channel of a recording of a gear pair.
 
@@ -191,6 +192,11 @@ def analyze_recording(
     start_s, duration_s : float, optional
         Analyse ``[start_s, start_s + duration_s)`` of the record only [s]
         (default: all of it).
+    statistic : {"line-db", "phase-locked"}, optional
+        Segment statistic of the band scan
+        (:func:`diagnose.recording_verdict.score_record`): default
+        ``"line-db"`` for baseline recordings, a saved baseline's own
+        otherwise (a different one given is refused).
 
     Returns
     -------
@@ -210,12 +216,18 @@ def analyze_recording(
     ------
     ValueError
         Bad teeth, unknown or constant channel, no speed reference, both
-        ``rpm`` and a tach, a span outside the record, or a record too short
-        for one pinion revolution.
+        ``rpm`` and a tach, a span outside the record, a record too short
+        for one pinion revolution, or a statistic without a baseline or other
+        than a saved baseline's.
     """
     z_pinion, z_gear = _check_teeth(teeth)
     if rpm is not None and tach_channel is not None:
         raise ValueError("give either rpm or tach_channel, not both")
+    if statistic is not None and not baseline:
+        raise ValueError(
+            f"statistic {statistic!r} is a band-scan setting: it needs a healthy "
+            "baseline"
+        )
     recording, span = _excerpt(recording, start_s, duration_s)
     fs = float(recording.fs)
     tach, tach_kind = _find_tach(recording, tach_channel)
@@ -248,11 +260,18 @@ def analyze_recording(
             baseline = baseline_from_recordings(
                 baseline, teeth=(z_pinion, z_gear), rpm=rpm_used, channel=name,
                 channel_index=recording.channels.index(name), segment_s=segment_s,
+                statistic=statistic or "line-db",
             )  # fmt: skip
         elif tuple(baseline.teeth) != (z_pinion, z_gear):
             raise ValueError(
                 f"the baseline was built for teeth {_teeth_text(baseline.teeth)}, "
                 f"the analysis has {_teeth_text((z_pinion, z_gear))}"
+            )
+        elif statistic is not None and statistic != baseline.statistic:
+            raise ValueError(
+                f"the baseline was built with statistic {baseline.statistic!r}, "
+                f"not {statistic!r}: rebuild it with that statistic or leave the "
+                "statistic out"
             )
         decision = band_verdict(
             x, fs, pinion_hz=fp, baseline=baseline, alpha=alpha,
@@ -309,6 +328,7 @@ def analyze_file(
     json_path: str | Path | None = None,
     plot_path: str | Path | None = None,
     model: Any = None,
+    statistic: str | None = None,
 ) -> dict[str, Any]:
     """Read a recording file, analyse it and write the requested outputs.
 
@@ -323,7 +343,7 @@ def analyze_file(
     ----------
     path : str or Path
         Recording file (CSV, gzip allowed).
-    teeth, rpm, tach_channel, channel, threshold_db, alpha, segment_s
+    teeth, rpm, tach_channel, channel, threshold_db, alpha, segment_s, statistic
         As in :func:`analyze_recording` (``tach_channel`` is a column name).
     start_s, duration_s : float, optional
         As in :func:`analyze_recording`.
@@ -376,6 +396,7 @@ def analyze_file(
         segment_s=segment_s,
         start_s=start_s,
         duration_s=duration_s,
+        statistic=statistic,
     )
     if auto_tach:
         result["rpm_source"] += (

@@ -189,8 +189,8 @@ def verdict_lines(v: dict[str, Any]) -> list[str]:
         sign = ">" if s["fault"] else "<="
         lines.append(
             f"  {shaft}: {word}; {band_text(s['band_hz'])}, envelope lines at "
-            f"harmonics {harmonics} {fmt(s['score_db'], 3)} dB above floor vs "
-            f"healthy {fmt(s['healthy_db'], 3)} dB; exceedance u {fmt(s['u'], 3)} "
+            f"harmonics {harmonics} {fmt(s['score'], 3)} {s['unit']} vs "
+            f"healthy {fmt(s['healthy_score'], 3)}; exceedance u {fmt(s['u'], 3)} "
             f"{sign} {fmt(s['threshold_u'], 3)} ({s['n_segments']} record segments)"
         )
     return lines

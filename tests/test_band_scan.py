@@ -4,6 +4,7 @@
 :mod:`diagnose.band_baseline`.
 """
 
+import dataclasses
 import itertools
 import json
 import warnings
@@ -224,3 +225,37 @@ def test_a_record_at_another_rate_or_speed_is_refused():
     other = _scores(rng.normal(size=(6, 2)), BANDS3[:2])
     with pytest.raises(ValueError, match="not scored in the baseline's bands"):
         base.test(other)
+
+
+def test_the_statistic_is_saved_and_a_record_of_another_is_refused(tmp_path):
+    rng = np.random.default_rng(8)
+    locked = [
+        dataclasses.replace(_scores(rng.normal(size=(12, 3)), BANDS3), statistic=s)
+        for s in ("phase-locked", "phase-locked")
+    ]
+    base = BandBaseline.from_scores(locked, fs=1000.0, teeth=(20, None), channel="a")
+    assert base.statistic == "phase-locked"
+    path = tmp_path / "base.json"
+    base.save(path)
+    again = BandBaseline.load(path)
+    assert again.statistic == "phase-locked"
+    rec = _scores(rng.normal(size=(8, 3)), BANDS3)
+    with pytest.raises(ValueError, match="statistic 'line-db', the baseline with"):
+        again.test(rec)
+    v = again.test(dataclasses.replace(rec, statistic="phase-locked"))["pinion"]
+    assert v["unit"] == "floor units, phase-locked" and v["score_db"] is None
+    j = [b.label() for b in BANDS3].index(v["band"])
+    assert v["score"] == pytest.approx(rec.scores["pinion"][:, j].mean())
+    with pytest.raises(ValueError, match="different statistics"):
+        BandBaseline.from_scores(
+            [locked[0], _scores(rng.normal(size=(12, 3)), BANDS3)],
+            fs=1000.0, teeth=(20, None), channel="a",
+        )  # fmt: skip
+    d = json.loads(path.read_text())
+    d["statistic"] = "kurtosis"
+    path.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="unknown statistic 'kurtosis'"):
+        BandBaseline.load(path)
+    del d["statistic"]  # a file from before the statistic was stored: line-db
+    path.write_text(json.dumps(d))
+    assert BandBaseline.load(path).statistic == "line-db"

@@ -130,6 +130,7 @@ def wavs(tmp_path_factory):
     return {
         "h1": _wav(d / "h1.wav", rig_signal(12.0, seed=10), RIG_FS),
         "h2": _wav(d / "h2.wav", rig_signal(12.0, seed=11), RIG_FS),
+        "h3": _wav(d / "h3.wav", rig_signal(12.0, seed=14), RIG_FS),
         "short": _wav(d / "short.wav", rig_signal(3.0, seed=12), RIG_FS),
         "f": _wav(d / "f.wav", rig_signal(12.0, impact=0.6, seed=13), RIG_FS),
     }
@@ -165,6 +166,34 @@ def test_baseline_build_then_reuse(wavs, tmp_path, capsys):
     assert "pinion: LOCALIZED FAULT; band" in capsys.readouterr().out
 
 
+def test_phase_locked_baseline_build_then_reuse(wavs, tmp_path, capsys):
+    base = tmp_path / "locked.json"
+    argv = ["baseline", "build", wavs["h1"], wavs["h2"], "--teeth", "23"]
+    argv += ["--rpm", "2000", "--statistic", "phase-locked", "--out", base]
+    assert main(list(map(str, argv))) == 0
+    assert "statistic phase-locked" in capsys.readouterr().out
+    assert json.loads(base.read_text())["statistic"] == "phase-locked"
+    verdicts = {}
+    for name in ("f", "h3"):
+        report = tmp_path / f"{name}.json"
+        args = [wavs[name], "--teeth", "23", "--rpm", "2000", "--baseline", base]
+        assert main(["analyze", *map(str, [*args, "--json", report])]) == 0
+        verdicts[name] = json.loads(report.read_text())["verdict"]
+    text = capsys.readouterr().out
+    assert "floor units, phase-locked" in text and "statistic phase-locked" in text
+    # the once-per-revolution impacts keep their phase: flagged; a healthy record not
+    f = verdicts["f"]["shafts"]["pinion"]
+    assert verdicts["f"]["spall_detected"] is True and f["harmonics"] == [1]
+    assert f["score"] > f["healthy_score"] and f["statistic"] == "phase-locked"
+    assert verdicts["h3"]["spall_detected"] is False
+    # a saved baseline's statistic is not overridden
+    args = [wavs["f"], "--teeth", "23", "--rpm", "2000", "--baseline", base]
+    assert main(["analyze", *map(str, [*args, "--statistic", "line-db"])]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "built with statistic 'phase-locked', not 'line-db'" in err
+    assert "\n" not in err
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -174,6 +203,7 @@ def test_baseline_build_then_reuse(wavs, tmp_path, capsys):
         (["--teeth", "23", "37", "5"], "--teeth takes 1 or 2 counts"),
         (["--baseline", "{missing}"], "no such baseline file"),
         (["--threshold", "-20"], "--threshold applies to the physics score"),
+        (["--statistic", "phase-locked"], "it needs a healthy baseline"),
     ],
 )
 def test_user_errors_are_one_line_exit_2(wavs, tmp_path, capsys, argv, message):

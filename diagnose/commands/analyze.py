@@ -86,6 +86,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default 0.01)",
     )
     add_segment_argument(parser)
+    add_statistic_argument(parser, None)
     parser.add_argument(
         "--start",
         type=float,
@@ -139,6 +140,22 @@ def add_segment_argument(parser: argparse.ArgumentParser) -> None:
         help="segment length of the band scan, common to record and baseline [s] "
         "(default: 30 revolutions of the faster shaft, longer when shaft "
         "harmonics lie close)",
+    )
+
+
+def add_statistic_argument(
+    parser: argparse.ArgumentParser, default: str | None
+) -> None:
+    """Declare ``--statistic`` (the band scan's segment statistic)."""
+    parser.add_argument(
+        "--statistic",
+        choices=("line-db", "phase-locked"),
+        default=default,
+        help="band-scan segment statistic: line-db, the comb's envelope lines in "
+        "dB above their floor; phase-locked, each shaft's first envelope line "
+        "as far as it keeps its phase over the record (wants a baseline over the "
+        "operating range, docs/recording_verdict.md); default "
+        + (default or "line-db, or a saved baseline's own"),
     )
 
 
@@ -207,6 +224,7 @@ def run(args: argparse.Namespace) -> int:
             json_path=args.json,
             plot_path=args.plot,
             model=model,
+            statistic=args.statistic,
         )
     print(format_summary(result))
     return 0

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from diagnose.commands.analyze import (
     add_segment_argument,
+    add_statistic_argument,
     add_teeth_argument,
     teeth_of,
     user_warnings,
@@ -50,6 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="channel (default: the first channel in m/s^2 or g, else the first)",
     )
     add_segment_argument(build)
+    add_statistic_argument(build, "line-db")
     build.add_argument(
         "--out", type=Path, required=True, metavar="BASE.json", help="baseline file"
     )
@@ -76,12 +78,14 @@ def run(args: argparse.Namespace) -> int:
             channel=name,
             channel_index=recs[0].channels.index(name),
             segment_s=args.segment,
+            statistic=args.statistic,
         )
     base.save(args.out)
     print(
         f"baseline {args.out}: channel {name}, {base.n_segments} segments of "
         f"{base.segment_s:.4g} s from {base.n_records} record(s), "
-        f"{len(base.bands)} candidate bands, fs {base.fs:g} Hz, pinion "
+        f"{len(base.bands)} candidate bands, statistic {base.statistic}, fs "
+        f"{base.fs:g} Hz, pinion "
         f"{60 * base.pinion_hz:.6g} rpm"
     )
     return 0
