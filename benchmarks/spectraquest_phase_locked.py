@@ -1,7 +1,7 @@
 """Phase-locked envelope lines of the SpectraQuest recordings, healthy against broken.
 
     python benchmarks/spectraquest_phase_locked.py [--data DIR] [--channel a1]
-        [--loads 0 50 90] [--band 2000 6000] [--segment S]
+        [--loads 0 50 90] [--band 2000 6000] [--segment S] [--plot PNG]
 
 For every load, the healthy and the broken-tooth recording of one channel: the
 phase-locked amplitude (:mod:`diagnose.phase_locked`, floor units, mean of the
@@ -148,6 +148,38 @@ def band_scan_rows(data: Path, channel: str, loads, alpha: float, segments) -> s
     return head + "\n".join(lines) + "\n"
 
 
+def plot(res, loads, path: Path, channel: str, band: Band) -> None:
+    """Grouped bars: each comb line's phase-locked amplitude, healthy and broken."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pl0 = res["h", loads[0]][0]
+    cols = [(s, i, k) for s, hs in pl0.harmonics.items() for i, k in enumerate(hs)]
+    fig, axes = plt.subplots(1, len(cols), figsize=(2.2 * len(cols), 3.4), sharey=False)
+    x = np.arange(len(loads))
+    for ax, (shaft, i, k) in zip(axes, cols, strict=True):
+        for off, cond, name, colour in ((-0.18, "h", "healthy", "tab:blue"),
+                                        (0.18, "b", "broken tooth", "tab:red")):  # fmt: skip
+            m = [res[cond, L][0].mean(shaft)[0, i] for L in loads]
+            e = [res[cond, L][0].stderr(shaft)[0, i] for L in loads]
+            ax.bar(x + off, m, 0.36, yerr=e, capsize=3, color=colour, label=name)
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set_xticks(x, [f"{L} %" for L in loads])
+        ax.set_title(f"{shaft} ×{k}")
+        ax.set_xlabel("load")
+    axes[0].set_ylabel("phase-locked amplitude [floor units]")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(
+        f"SpectraQuest channel {channel}, envelope band {band.label()}: mean ± s.e. "
+        "of the segments"
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--data", type=Path, default=DATA)
@@ -156,6 +188,7 @@ def main(argv=None) -> int:
     p.add_argument("--band", nargs=2, type=float, default=[2000.0, 6000.0])
     p.add_argument("--segment", type=float, default=None, help="segment length [s]")
     p.add_argument("--alpha", type=float, default=0.01)
+    p.add_argument("--plot", type=Path, help="save the bar chart of the lines here")
     p.add_argument(
         "--scan-segments",
         type=float,
@@ -177,6 +210,9 @@ def main(argv=None) -> int:
     )
     print(line_rows(res, a.loads))
     print(spread_rows(res, a.loads))
+    if a.plot:
+        plot(res, a.loads, a.plot, a.channel, band)
+        print(f"figure: {a.plot}\n")
     if a.scan_segments:
         print(
             "Leave one load out, the band scan of `gearspall analyze --baseline` on "
