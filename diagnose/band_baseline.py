@@ -58,7 +58,7 @@ import scipy.special
 import scipy.stats
 from numpy.typing import NDArray
 
-from diagnose.band_scores import STATISTICS, BandScores
+from diagnose.band_scores import STATISTIC_UNITS, BandScores, check_statistic
 from diagnose.demod_bands import Band
 
 __all__ = [
@@ -83,8 +83,6 @@ _SEED = 0
 # a stored baseline and a record.
 _SPEED_TOLERANCE = 0.05
 _FORMAT = "gearspall band baseline 1"
-# How each statistic's scores read in reports.
-_UNITS = {"line-db": "dB above floor", "phase-locked": "floor units, phase-locked"}
 
 
 class BaselineWarning(UserWarning):
@@ -381,7 +379,7 @@ class BandBaseline:
                 "z": float(z[j]),
                 "df": float(df[j]),
                 "statistic": self.statistic,
-                "unit": _UNITS[self.statistic],
+                "unit": STATISTIC_UNITS[self.statistic],
                 "score": float(s[:, j].mean()),
                 "healthy_score": float(model.mu[j]),
                 "segment_scores": s[:, j].tolist(),
@@ -446,10 +444,9 @@ class BandBaseline:
             )
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise ValueError(f"{path}: damaged baseline file ({exc!r})") from None
-        if base.statistic not in STATISTICS:
-            raise ValueError(
-                f"{path}: unknown statistic {base.statistic!r} (known: "
-                f"{', '.join(STATISTICS)})"
-            )
+        try:
+            check_statistic(base.statistic)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
         base.check_size()
         return base

@@ -31,7 +31,9 @@ from diagnose.demod_bands import Band, squared_envelope_spectra
 
 __all__ = [
     "STATISTICS",
+    "STATISTIC_UNITS",
     "BandScores",
+    "check_statistic",
     "comb_harmonics",
     "cut_segments",
     "default_segment_s",
@@ -40,9 +42,24 @@ __all__ = [
     "shaft_combs",
 ]
 
-STATISTICS = ("line-db", "phase-locked")
-"""Segment statistics of the band scan: the dB comb of :func:`score_bands`, or each
-shaft's first phase-locked line (:func:`diagnose.phase_locked.phase_locked_scores`)."""
+STATISTIC_UNITS = {
+    "line-db": "dB above floor",
+    "phase-locked": "floor units, phase-locked",
+}
+"""Segment statistics of the band scan and how their scores read: the dB comb of
+:func:`score_bands`, or each shaft's first phase-locked line
+(:func:`diagnose.phase_locked.phase_locked_scores`)."""
+STATISTICS = tuple(STATISTIC_UNITS)
+"""Names of :data:`STATISTIC_UNITS`."""
+
+
+def check_statistic(statistic: str) -> None:
+    """Raise a ValueError naming the known statistics if ``statistic`` is not one."""
+    if statistic not in STATISTICS:
+        raise ValueError(
+            f"unknown statistic {statistic!r}: use one of {', '.join(STATISTICS)}"
+        )
+
 
 # Harmonics in each shaft's comb.
 _N_COMB = 3

@@ -37,6 +37,7 @@ __all__ = [
     "Band",
     "band_tree",
     "candidate_bands",
+    "envelope_spectra",
     "squared_envelope_spectra",
     "squared_envelopes",
 ]
@@ -205,12 +206,48 @@ def squared_envelope_spectra(
         Amplitude [unit²].
     """
     x = np.atleast_2d(np.asarray(segments, dtype=np.float64))
-    n = x.shape[-1]
-    window = scipy.signal.get_window("hann", n, fftbins=True)
-    scale = 2.0 / window.sum()
+    freq = _kept_freq(x.shape[-1], fs, f_max_hz)
+    out = np.empty((x.shape[0], len(bands), freq.size))
+    for j, e in squared_envelopes(x, fs, bands):
+        out[:, j, :] = envelope_spectra(e, fs, f_max_hz=f_max_hz)[1]
+    return freq, out
+
+
+def _kept_freq(n: int, fs: float, f_max_hz: float) -> NDArray[np.float64]:
+    """Frequencies of an n-sample real FFT up to ``f_max_hz`` [Hz]."""
     freq = scipy.fft.rfftfreq(n, 1.0 / fs)
     keep = int(np.searchsorted(freq, f_max_hz, side="right"))
-    out = np.empty((x.shape[0], len(bands), keep))
-    for j, e in squared_envelopes(x, fs, bands):
-        out[:, j, :] = np.abs(scipy.fft.rfft(e * window, axis=-1)[..., :keep]) * scale
-    return freq[:keep], out
+    out: NDArray[np.float64] = freq[:keep]
+    return out
+
+
+def envelope_spectra(
+    envelopes: NDArray[np.float64], fs: float, *, f_max_hz: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    r"""Amplitude spectra of squared envelopes (:func:`squared_envelopes`).
+
+    Hann window, scaled by :math:`2/\sum w` so that a sinusoidal fluctuation of
+    amplitude :math:`A` on a bin reads :math:`A`; bins up to ``f_max_hz``.
+
+    Parameters
+    ----------
+    envelopes : ndarray, shape (..., n)
+        Squared envelopes, mean removed [unit²].
+    fs : float
+        Sampling rate [Hz].
+    f_max_hz : float
+        Highest envelope frequency kept [Hz].
+
+    Returns
+    -------
+    freq : ndarray, shape (n_freq,)
+        Frequencies [Hz], bin spacing ``fs / n``.
+    amplitude : ndarray, shape (..., n_freq)
+        Amplitude [unit²].
+    """
+    n = envelopes.shape[-1]
+    window = scipy.signal.get_window("hann", n, fftbins=True)
+    scale = 2.0 / window.sum()
+    freq = _kept_freq(n, fs, f_max_hz)
+    amp = np.abs(scipy.fft.rfft(envelopes * window, axis=-1)[..., : freq.size]) * scale
+    return freq, amp

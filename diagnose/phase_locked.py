@@ -48,7 +48,7 @@ import scipy.signal
 from numpy.typing import NDArray
 
 from diagnose.band_scores import BandScores, cut_segments, line_and_floor, shaft_combs
-from diagnose.demod_bands import Band, squared_envelope_spectra, squared_envelopes
+from diagnose.demod_bands import Band, envelope_spectra, squared_envelopes
 
 __all__ = [
     "PhaseLockedLines",
@@ -201,10 +201,10 @@ def phase_locked_lines(
         )
     step = seg.shape[1] / fs  # segment starts, exactly as cut
     f_max = max(max(h) * f for f, h in shafts.values()) + 2 * halfwidth
-    freq, amp = squared_envelope_spectra(seg, fs, bands, f_max_hz=f_max)
     env = np.empty((seg.shape[0], len(bands), seg.shape[1]))
     for j, e in squared_envelopes(seg, fs, bands):
         env[:, j, :] = e
+    freq, amp = envelope_spectra(env, fs, f_max_hz=f_max)
     scores = {}
     for name, (f0, harmonics) in shafts.items():
         lines = [k * f0 for k in harmonics]

@@ -22,7 +22,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from diagnose.band_baseline import BandBaseline
-from diagnose.band_scores import STATISTICS, BandScores, default_segment_s, score_bands
+from diagnose.band_scores import (
+    BandScores,
+    check_statistic,
+    default_segment_s,
+    score_bands,
+)
 from diagnose.demod_bands import Band, candidate_bands
 from diagnose.io import Recording
 from diagnose.phase_locked import phase_locked_scores
@@ -91,10 +96,7 @@ def score_record(
     ValueError
         An unknown statistic, or as the scoring function.
     """
-    if statistic not in STATISTICS:
-        raise ValueError(
-            f"unknown statistic {statistic!r}: use one of {', '.join(STATISTICS)}"
-        )
+    check_statistic(statistic)
     score = score_bands if statistic == "line-db" else phase_locked_scores
     return score(
         x, fs, pinion_hz=pinion_hz, z_pinion=z_pinion, z_gear=z_gear, bands=bands,
@@ -141,10 +143,7 @@ def baseline_from_recordings(
     """
     if not recordings:
         raise ValueError("no healthy recording given for the baseline")
-    if statistic not in STATISTICS:
-        raise ValueError(
-            f"unknown statistic {statistic!r}: use one of {', '.join(STATISTICS)}"
-        )
+    check_statistic(statistic)
     fs = float(recordings[0].fs)
     z_pinion, z_gear = teeth
     scores = []

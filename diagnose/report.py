@@ -256,26 +256,9 @@ def analyze_recording(
         for shaft in physics:
             physics[shaft]["envelope_band_hz"] = [0.5 * fm, fs / 2]
     if baseline:
-        if not isinstance(baseline, BandBaseline):
-            baseline = baseline_from_recordings(
-                baseline, teeth=(z_pinion, z_gear), rpm=rpm_used, channel=name,
-                channel_index=recording.channels.index(name), segment_s=segment_s,
-                statistic=statistic or "line-db",
-            )  # fmt: skip
-        elif tuple(baseline.teeth) != (z_pinion, z_gear):
-            raise ValueError(
-                f"the baseline was built for teeth {_teeth_text(baseline.teeth)}, "
-                f"the analysis has {_teeth_text((z_pinion, z_gear))}"
-            )
-        elif statistic is not None and statistic != baseline.statistic:
-            raise ValueError(
-                f"the baseline was built with statistic {baseline.statistic!r}, "
-                f"not {statistic!r}: rebuild it with that statistic or leave the "
-                "statistic out"
-            )
-        decision = band_verdict(
-            x, fs, pinion_hz=fp, baseline=baseline, alpha=alpha,
-            source=recording.source,
+        decision = _band_scan(
+            recording, x, name, fp, rpm_used, (z_pinion, z_gear), baseline,
+            segment_s=segment_s, statistic=statistic, alpha=alpha,
         )  # fmt: skip
     else:
         score = None if physics is None else ps.score_db
@@ -305,6 +288,43 @@ def analyze_recording(
         "verdict": decision,
     }
     return _jsonable(result)  # type: ignore[no-any-return]
+
+
+def _band_scan(
+    recording: Recording,
+    x: NDArray[np.float64],
+    name: str,
+    pinion_hz: float,
+    rpm: float,
+    teeth: tuple[int, int | None],
+    baseline: Sequence[Recording] | BandBaseline,
+    *,
+    segment_s: float | None,
+    statistic: str | None,
+    alpha: float,
+) -> dict[str, Any]:
+    """Return the band-scan verdict of channel ``name`` against a healthy baseline."""
+    if not isinstance(baseline, BandBaseline):
+        baseline = baseline_from_recordings(
+            baseline, teeth=teeth, rpm=rpm, channel=name,
+            channel_index=recording.channels.index(name), segment_s=segment_s,
+            statistic=statistic or "line-db",
+        )  # fmt: skip
+    elif tuple(baseline.teeth) != teeth:
+        raise ValueError(
+            f"the baseline was built for teeth {_teeth_text(baseline.teeth)}, "
+            f"the analysis has {_teeth_text(teeth)}"
+        )
+    elif statistic is not None and statistic != baseline.statistic:
+        raise ValueError(
+            f"the baseline was built with statistic {baseline.statistic!r}, "
+            f"not {statistic!r}: rebuild it with that statistic or leave the "
+            "statistic out"
+        )
+    return band_verdict(
+        x, recording.fs, pinion_hz=pinion_hz, baseline=baseline, alpha=alpha,
+        source=recording.source,
+    )  # fmt: skip
 
 
 def _teeth_text(teeth: Sequence[int | None]) -> str:
